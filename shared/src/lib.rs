@@ -5,6 +5,7 @@
 //!   control-tick sample schedule (SPEC §4);
 //! - [`network`]: the recurrent controller (SPEC §2) in fixed point plus an f32 reference;
 //! - [`joints`]: the one joint table of the hand (SPEC §3);
+//! - [`limits`]: the clamp and rate limit every joint target passes, in firmware and trainer;
 //! - [`model`]: the model file format;
 //! - [`protocol`]: the CAN protocol between controller and hand.
 #![cfg_attr(not(test), no_std)]
@@ -13,6 +14,7 @@
 pub mod emg;
 pub mod fixed;
 pub mod joints;
+pub mod limits;
 pub mod model;
 pub mod network;
 pub mod protocol;

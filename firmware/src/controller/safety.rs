@@ -3,13 +3,13 @@
 //! the debounce that turns a per-tick condition into a fault.
 
 use myogrip_shared::joints::JOINT_COUNT;
-use myogrip_shared::network::{JOINT_RANGES_CENTIDEG, JointRangeCentideg};
+use myogrip_shared::network::JOINT_RANGES_CENTIDEG;
 
-/// Fastest a joint target may move, centidegrees per second (1000°/s, 10° per 10 ms tick).
-/// The motor law (SPEC Eq. 20, ωv = 2 s⁻¹) follows a target with a 0.5 s time constant, so
-/// a target sweeping the widest range (135°) in 0.135 s changes a trained grasp little,
-/// while a model chattering between extremes every tick is cut to ±10° of target motion.
-pub const MAX_TARGET_RATE_CDEG_PER_S: u32 = 100_000;
+// The target limits are shared with the trainer, which applies them to every individual:
+// what is trained is what the firmware sends.
+pub use myogrip_shared::limits::{
+    MAX_TARGET_RATE_CDEG_PER_S, clamp_targets, rate_limit, step_per_tick,
+};
 
 /// A channel whose latest iEMG frame averages below this many ADC counts of |emg| is flat.
 /// 2 counts (≈ 0.6 mV at ±2.5 V / 14 bit) is the ADC's own quantisation noise: a skin
@@ -66,45 +66,6 @@ pub const OPEN_POSTURE_CDEG: [i16; JOINT_COUNT] = {
     out
 };
 
-/// Every target into its joint's range (shared's joint table).
-#[inline]
-pub fn clamp_targets(targets: &mut [i16; JOINT_COUNT]) {
-    for (t, r) in targets.iter_mut().zip(&JOINT_RANGES_CENTIDEG) {
-        *t = clamp_one(*t, *r);
-    }
-}
-
-#[inline]
-fn clamp_one(value: i16, range: JointRangeCentideg) -> i16 {
-    value.clamp(range.min.min(range.max), range.max.max(range.min))
-}
-
-/// Moves each of `previous` toward `wanted` by at most `max_step` centidegrees, then into
-/// the joint's range. Exact i32 arithmetic: `|wanted − previous| ≤ 65535`.
-#[inline]
-pub fn rate_limit(
-    previous: &[i16; JOINT_COUNT],
-    wanted: &[i16; JOINT_COUNT],
-    max_step: u16,
-) -> [i16; JOINT_COUNT] {
-    let step = i32::from(max_step);
-    let mut out = [0i16; JOINT_COUNT];
-    for i in 0..JOINT_COUNT {
-        let (p, w) = (i32::from(previous[i]), i32::from(wanted[i]));
-        let moved = p + (w - p).clamp(-step, step);
-        // Between p and w, both i16: fits.
-        out[i] = clamp_one(moved as i16, JOINT_RANGES_CENTIDEG[i]);
-    }
-    out
-}
-
-/// The per-tick target step for a rate in cdeg/s at a control period: `rate · period`,
-/// rounded down, saturated to `u16` (a step of 65535 is no limit at all).
-pub fn step_per_tick(rate_cdeg_per_s: u32, period_us: u32) -> u16 {
-    let step = u64::from(rate_cdeg_per_s) * u64::from(period_us) / 1_000_000;
-    u16::try_from(step).unwrap_or(u16::MAX)
-}
-
 /// Ticks covering `ms` at `period_us`, rounded up, at least 1.
 pub fn ticks_for_ms(ms: u32, period_us: u32) -> u32 {
     let us = u64::from(ms) * 1000;
@@ -160,20 +121,6 @@ mod tests {
     fn open_posture_is_zero_for_this_hand() {
         // Every joint of the table spans 0° (joints.rs test), so open = all zero.
         assert_eq!(OPEN_POSTURE_CDEG, [0; JOINT_COUNT]);
-    }
-
-    #[test]
-    fn rate_limit_moves_at_most_the_step_and_stays_in_range() {
-        let prev = [0i16; JOINT_COUNT];
-        let wanted = [i16::MAX; JOINT_COUNT];
-        let out = rate_limit(&prev, &wanted, 1000);
-        assert!(out.iter().all(|&t| t == 1000));
-        let out = rate_limit(&prev, &[i16::MIN; JOINT_COUNT], u16::MAX);
-        for (t, r) in out.iter().zip(&JOINT_RANGES_CENTIDEG) {
-            assert_eq!(*t, r.min);
-        }
-        assert_eq!(step_per_tick(MAX_TARGET_RATE_CDEG_PER_S, 10_000), 1000);
-        assert_eq!(step_per_tick(u32::MAX, 100_000), u16::MAX);
     }
 
     #[test]

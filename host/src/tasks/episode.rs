@@ -1,6 +1,7 @@
 //! One episode of a task, generic over the [`World`], and an individual's fitness.
 use myogrip_shared::fixed::ACT_ONE;
 use myogrip_shared::joints::{JOINT_COUNT, TOUCH_COUNT};
+use myogrip_shared::limits::{MAX_TARGET_RATE_CDEG_PER_S, rate_limit, step_per_tick};
 use myogrip_shared::network::{MAX_INPUTS, NetworkError, NetworkQ, targets_centideg};
 
 use super::Env;
@@ -9,7 +10,7 @@ use super::fitness::{env1_step, env2_step};
 use super::success::{Outcome, judge};
 use super::trajectory::base_height_m;
 use crate::emg_data::{EmgInputs, Motion};
-use crate::episode::world::{Sensors, World};
+use crate::episode::world::{CONTROL_STEP_S, Sensors, World};
 
 /// Why an episode could not run (a mismatch between its parts, never a physics outcome).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, thiserror::Error)]
@@ -75,7 +76,8 @@ pub struct Episode {
 /// reset to rest. Per step `t` (1-based): inputs = the EMG features of step `t` then the
 /// touch sensors after step `t − 1` (Q2.14: 1 → 16384; before step 1, the world's initial
 /// sensors); one [`NetworkQ`] step; Eq. 19 targets in centidegrees (`shared`'s
-/// `targets_centideg`, the CAN resolution); `world.step(targets, base_height_m(env, t))`;
+/// `targets_centideg`, the CAN resolution) through the firmware's target rate limit
+/// ([`target_step_limit`], from the open posture at the start); `world.step(targets, base_height_m(env, t))`;
 /// the term of `env` on the sensors after the step, with the step's motion label.
 pub fn run_episode<W: World + ?Sized>(
     world: &mut W,
@@ -110,6 +112,8 @@ pub fn run_episode<W: World + ?Sized>(
         steps: Vec::with_capacity(emg.steps()),
     });
     let mut touch = initial.touch;
+    let step_limit = target_step_limit();
+    let mut targets = [0i16; JOINT_COUNT];
     let mut inputs = [0i16; MAX_INPUTS];
     let mut fitness = 0.0;
     for (index, &motion) in emg.motions().iter().enumerate() {
@@ -125,7 +129,7 @@ pub fn run_episode<W: World + ?Sized>(
                 .map_err(|_| TaskError::OutputMismatch {
                     outputs: usize::from(topology.outputs),
                 })?;
-        let targets = targets_centideg(&outputs);
+        targets = rate_limit(&targets, &targets_centideg(&outputs), step_limit);
         let base = base_height_m(env, step);
         let sensors = world.step(&targets, base);
         let term = match env {
@@ -146,6 +150,12 @@ pub fn run_episode<W: World + ?Sized>(
         }
     }
     Ok(Episode { fitness, trace })
+}
+
+/// The firmware's per-tick target step at the trainer's control period (SPEC §4: 10 ms).
+pub fn target_step_limit() -> u16 {
+    let period_us = (f64::from(CONTROL_STEP_S) * 1e6).round() as u32;
+    step_per_tick(MAX_TARGET_RATE_CDEG_PER_S, period_us)
 }
 
 /// A world that can go back to the state it was built in (rapier's `HandWorld::reset`).
