@@ -4,7 +4,7 @@ use std::time::Instant;
 
 use anyhow::{Context, Result};
 
-use crate::{fw, nostd, setup, sh};
+use crate::{fw, nostd, setup, sh, sil};
 
 fn cargo() -> Command {
     let mut cmd = Command::new(std::env::var_os("CARGO").unwrap_or_else(|| "cargo".into()));
@@ -44,6 +44,7 @@ pub fn run() -> Result<()> {
         step(board.ci_step, &mut || fw::build(board, true).map(|_| ()))?;
     }
     step("fw-test", &mut || fw::run(&["test".to_owned()]))?;
+    step("sil", &mut || sil::run(&[]))?;
     println!(
         "\n=== ci: all steps passed in {:.0} s ===",
         started.elapsed().as_secs_f64()

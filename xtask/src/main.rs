@@ -7,6 +7,7 @@ mod fw;
 mod nostd;
 mod setup;
 mod sh;
+mod sil;
 mod size;
 
 use std::process::ExitCode;
@@ -15,10 +16,11 @@ const USAGE: &str = "\
 usage: cargo xtask <command>
 
 commands:
-  setup         install what is missing (Debian's Rust for Cortex-M, QEMU for Arm), idempotent
+  setup         install what is missing (Debian's Rust for Cortex-M, QEMU for Arm, the vcan VM), idempotent
   build-nostd   build myogrip-shared for thumbv7em-none-eabihf and print its .text size
-  ci            everything CI checks: setup, fmt, clippy, tests, build-nostd, fw
+  ci            everything CI checks: setup, fmt, clippy, tests, build-nostd, fw, sil
   fw            firmware: `fw build [--board qemu|stm32] [--release]`, `fw test` (QEMU), `fw bench`
+  sil           SIL tests over vcan0, each test binary in its own boot of the vcan VM
   demo          the main job: real EMG -> features -> calibrated model -> test vectors
 ";
 
@@ -30,6 +32,7 @@ fn main() -> ExitCode {
         Some("ci") => ci::run(),
         Some("demo") => demo::run(),
         Some("fw") => fw::run(&args[1..]),
+        Some("sil") => sil::run(&args[1..]),
         Some("-h" | "--help" | "help") => {
             print!("{USAGE}");
             Ok(())

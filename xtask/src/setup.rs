@@ -5,6 +5,7 @@
 //!   (`rustc-web`, with the library source for `-Zbuild-std` and `lld` for linking);
 //! - installing Debian's `qemu-system-arm` would remove the machine's `qemu-utils`, so it is
 //!   unpacked into the tool cache instead and only its libraries are installed.
+//! - the vcan VM of `cargo xtask sil` (x86 QEMU, busybox, Debian's kernel): `sil::vm::ensure`.
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
@@ -31,6 +32,7 @@ pub fn run() -> Result<()> {
     ensure_debian_rust(&mut apt)?;
     ensure_qemu_arm(&mut apt)?;
     ensure_defmt_print()?;
+    crate::sil::vm::ensure(&mut apt)?;
     println!("setup: done");
     Ok(())
 }
@@ -97,12 +99,12 @@ fn ensure_defmt_print() -> Result<()> {
 
 /// apt-get, with `apt-get update` run at most once per setup.
 #[derive(Default)]
-struct Apt {
+pub(crate) struct Apt {
     updated: bool,
 }
 
 impl Apt {
-    fn update_once(&mut self) -> Result<()> {
+    pub(crate) fn update_once(&mut self) -> Result<()> {
         if !self.updated {
             sh::run(Command::new("apt-get").args(["update", "-qq"]))?;
             self.updated = true;
@@ -110,7 +112,7 @@ impl Apt {
         Ok(())
     }
 
-    fn install(&mut self, packages: &[&str]) -> Result<()> {
+    pub(crate) fn install(&mut self, packages: &[&str]) -> Result<()> {
         self.update_once()?;
         sh::run(
             Command::new("apt-get")
@@ -188,7 +190,7 @@ fn ensure_qemu_arm(apt: &mut Apt) -> Result<()> {
     Ok(())
 }
 
-fn newest_deb(dir: &Path, prefix: &str) -> Result<PathBuf> {
+pub(crate) fn newest_deb(dir: &Path, prefix: &str) -> Result<PathBuf> {
     let mut debs: Vec<PathBuf> = std::fs::read_dir(dir)?
         .filter_map(|e| e.ok().map(|e| e.path()))
         .filter(|p| {
@@ -204,7 +206,7 @@ fn newest_deb(dir: &Path, prefix: &str) -> Result<PathBuf> {
 
 /// The `lib*` packages `package` depends on that are not installed. Only libraries: the
 /// package's `qemu-system-*` siblings would pull in the conflict this unpacking avoids.
-fn missing_library_dependencies(package: &str) -> Result<Vec<String>> {
+pub(crate) fn missing_library_dependencies(package: &str) -> Result<Vec<String>> {
     let depends = sh::output(Command::new("apt-cache").args(["depends", package]))
         .with_context(|| format!("apt-cache depends {package}"))?;
     Ok(depends
@@ -216,7 +218,7 @@ fn missing_library_dependencies(package: &str) -> Result<Vec<String>> {
         .collect())
 }
 
-fn is_installed(package: &str) -> bool {
+pub(crate) fn is_installed(package: &str) -> bool {
     sh::output(Command::new("dpkg-query").args(["-W", "-f=${Status}", package]))
         .is_some_and(|s| s.ends_with("installed") && s.starts_with("install"))
 }

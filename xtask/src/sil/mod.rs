@@ -1,0 +1,390 @@
+//! `cargo xtask sil [--release] [NAME…]`: software-in-the-loop tests over a real `vcan0`,
+//! each test binary in its own boot of the vcan VM ([`vm`]).
+//!
+//! # Registering a test binary
+//!
+//! Add a [`SilBinary`] to [`SIL_BINARIES`]: the package and `[[bin]]` that hold the tests,
+//! other executables they start (found in the guest's `PATH`, e.g. the simulated hand),
+//! data files (paths relative to the workspace root, e.g. a model file), arguments,
+//! environment, Cargo features (`extra_features` as `package/feature` for the extra
+//! executables), a host-side `prepare` step (e.g. make the model file), whether to build in
+//! release, and a wall-clock limit for the whole boot. Everything is built for the host
+//! (x86-64, glibc) with one `cargo build` per executable, in the workspace's target folder;
+//! the runner copies each executable (debug info stripped) and every library `ldd` names,
+//! at the same paths, into the initramfs. `cargo xtask sil NAME` runs one binary.
+//!
+//! # The guest
+//!
+//! Debian's kernel, busybox, `can`, `can-raw`, `can-dev` and `vcan` loaded, `vcan0` up
+//! (created by the init; a test may create more, e.g. with `CanInterface::create_vcan`,
+//! it runs as root). Executables are in `/sil/bin` (`$MYOGRIP_SIL_BIN`, first in `PATH`);
+//! data files at their workspace-relative paths below `/sil/root` (`$MYOGRIP_SIL_ROOT`),
+//! which is the working folder. stdout and stderr go to the serial console, streamed to
+//! the host as the test runs. `RUST_BACKTRACE=1`. No network, one CPU, 1 GiB, software
+//! emulation (several times slower than the host: budget timeouts for that).
+//!
+//! # The contract of a test binary
+//!
+//! - One line per test: `test NAME ... ok` or `test NAME ... FAILED` (anything may follow
+//!   FAILED, and any other lines, e.g. the reason, may come between);
+//! - then a closing line `N passed, N failed` matching those lines;
+//! - exit status 0 if and only if nothing failed.
+//!
+//! The runner counts the test lines. Anything else is a failure of that binary, counted as
+//! one failed test on top of what its lines say: no closing line or one that disagrees
+//! with the lines (a panic or a crash midway), no test at all, an exit status that
+//! contradicts the counts, no exit status (the guest died), or the timeout. It ends with
+//! the sum over all binaries, `N passed, N failed`, and fails if anything failed.
+use std::path::{Path, PathBuf};
+use std::process::Command;
+use std::time::{Duration, Instant};
+
+use anyhow::{Context, Result, bail};
+
+use crate::setup::Apt;
+use crate::sh;
+
+pub mod vm;
+
+/// One SIL test binary and what its boot needs.
+pub struct SilBinary {
+    /// The Cargo package that holds the binary.
+    pub package: &'static str,
+    /// Its `[[bin]]` name; this is what runs in the guest.
+    pub bin: &'static str,
+    /// Cargo features of `package` the build enables.
+    pub features: &'static [&'static str],
+    /// Other executables the tests start, as (package, bin).
+    pub extra_bins: &'static [(&'static str, &'static str)],
+    /// Features for the extra executables' builds, as `package/feature` (each build takes
+    /// those of its package, e.g. a board feature a `required-features` bin needs).
+    pub extra_features: &'static [&'static str],
+    /// Runs on the host before the build, e.g. to make a model file listed in `files`.
+    pub prepare: Option<fn() -> Result<()>>,
+    /// Build in release (the guest's CPU is emulated: physics in debug may be too slow);
+    /// `cargo xtask sil --release` builds every binary in release.
+    pub release: bool,
+    /// Data files, relative to the workspace root; found at the same relative path in the
+    /// guest's working folder.
+    pub files: &'static [&'static str],
+    pub args: &'static [&'static str],
+    pub env: &'static [(&'static str, &'static str)],
+    /// Limit for the whole boot, kernel start-up (≈ 3–4 s) included.
+    pub timeout: Duration,
+}
+
+/// Every SIL test binary, each run in its own boot.
+pub const SIL_BINARIES: &[SilBinary] = &[
+    SilBinary {
+        package: "myogrip-tests",
+        bin: "sil_smoke",
+        features: &[],
+        extra_bins: &[],
+        extra_features: &[],
+        prepare: None,
+        release: false,
+        // The smoke test checks that these arrive as documented.
+        files: &["tests/Cargo.toml"],
+        args: &["--quoted", "it's a test"],
+        env: &[("MYOGRIP_SIL_SMOKE", "from the runner")],
+        timeout: Duration::from_secs(120),
+    },
+    // The closed loop (docs/sil.md): hand, controller and `myogrip flash` as processes.
+    SilBinary {
+        package: "myogrip-tests",
+        bin: "sil",
+        features: &[],
+        extra_bins: &[
+            ("myogrip-hil-sim", "myogrip-hand"),
+            ("myogrip-hil-sim", "myogrip-controller"),
+            ("myogrip-host", "myogrip"),
+        ],
+        extra_features: &[],
+        prepare: None,
+        // Physics and the firmware core under an emulated CPU: debug is too slow.
+        release: true,
+        files: &["tests/data/quick-A-seed1.myogrip"],
+        args: &[],
+        env: &[],
+        timeout: Duration::from_secs(1800),
+    },
+];
+
+const USAGE: &str = "\
+usage: cargo xtask sil [--release] [NAME...]
+
+Builds the SIL test binaries and runs each in its own boot of the vcan VM (NAME selects
+binaries by bin name; default: all). MYOGRIP_VM_ACCEL=kvm uses KVM instead of TCG.
+";
+
+pub fn run(args: &[String]) -> Result<()> {
+    let mut release = false;
+    let mut names = Vec::new();
+    for arg in args {
+        match arg.as_str() {
+            "--release" => release = true,
+            "-h" | "--help" => {
+                print!("{USAGE}");
+                return Ok(());
+            }
+            name if !name.starts_with('-') => names.push(name.to_owned()),
+            other => bail!("unknown argument `{other}`\n\n{USAGE}"),
+        }
+    }
+    let selected: Vec<&SilBinary> = SIL_BINARIES
+        .iter()
+        .filter(|b| names.is_empty() || names.iter().any(|n| n == b.bin))
+        .collect();
+    if let Some(unknown) = names
+        .iter()
+        .find(|n| !SIL_BINARIES.iter().any(|b| b.bin == *n))
+    {
+        bail!("no SIL binary `{unknown}` in sil::SIL_BINARIES");
+    }
+    let started = Instant::now();
+    let assets = match vm::Assets::find() {
+        Some(assets) => assets,
+        None => vm::ensure(&mut Apt::default())?,
+    };
+    let work = target_dir().join("sil");
+    std::fs::create_dir_all(&work)?;
+    let (mut passed, mut failed) = (0, 0);
+    let mut boots = Vec::new();
+    for binary in selected {
+        if let Some(prepare) = binary.prepare {
+            prepare().with_context(|| format!("preparing {}", binary.bin))?;
+        }
+        let guest = build(binary, release || binary.release)?;
+        let initramfs = work.join(format!("{}.cpio", binary.bin));
+        vm::write_initramfs(&assets, &guest, &initramfs)?;
+        let size_mb = std::fs::metadata(&initramfs).map_or(0, |m| m.len()) as f64 / 1e6;
+        println!(
+            "--- {} in the vcan VM ({size_mb:.1} MB initramfs)",
+            binary.bin
+        );
+        let boot = vm::boot(&assets, &initramfs, binary.timeout, "  [vm] ")?;
+        let result = count(&boot.console, boot.status, boot.timed_out);
+        println!(
+            "--- {}: exit {}, boot {} (vcan0 up {}), {:.1} s in all",
+            binary.bin,
+            boot.status.map_or("none".to_owned(), |s| s.to_string()),
+            secs(boot.to_init),
+            secs(boot.to_ready),
+            boot.elapsed.as_secs_f64()
+        );
+        if let Some(problem) = &result.problem {
+            println!("  {}: {problem}", binary.bin);
+        }
+        boots.push(boot.to_init);
+        passed += result.passed;
+        failed += result.failed;
+    }
+    println!(
+        "sil: {} boots in {:.1} s (boot times: {})",
+        boots.len(),
+        started.elapsed().as_secs_f64(),
+        boots
+            .iter()
+            .map(|b| secs(*b))
+            .collect::<Vec<_>>()
+            .join(", ")
+    );
+    println!("{passed} passed, {failed} failed");
+    if failed > 0 {
+        bail!("{failed} SIL tests failed");
+    }
+    Ok(())
+}
+
+fn secs(d: Option<Duration>) -> String {
+    d.map_or("-".to_owned(), |d| format!("{:.2} s", d.as_secs_f64()))
+}
+
+fn cargo() -> Command {
+    let mut cmd = Command::new(std::env::var_os("CARGO").unwrap_or_else(|| "cargo".into()));
+    cmd.current_dir(sh::root());
+    cmd
+}
+
+/// The workspace's target folder (the one `cargo test` uses, so builds are shared).
+fn target_dir() -> PathBuf {
+    match std::env::var_os("CARGO_TARGET_DIR") {
+        Some(dir) => sh::root().join(dir),
+        None => sh::root().join("target"),
+    }
+}
+
+/// Builds `binary` and its extra executables; returns what its boot carries.
+fn build(binary: &SilBinary, release: bool) -> Result<vm::Guest> {
+    let profile = if release { "release" } else { "debug" };
+    let build_one = |package: &str, bin: &str, features: &[&str]| -> Result<PathBuf> {
+        let mut cmd = cargo();
+        cmd.args(["build", "-p", package, "--bin", bin]);
+        if !features.is_empty() {
+            cmd.args(["--features", &features.join(",")]);
+        }
+        if release {
+            cmd.arg("--release");
+        }
+        sh::run(&mut cmd)?;
+        let exe = target_dir().join(profile).join(bin);
+        exe.is_file()
+            .then_some(exe.clone())
+            .with_context(|| format!("`cargo build` made no {}", exe.display()))
+    };
+    let mut guest = vm::Guest::default();
+    guest
+        .binaries
+        .push(build_one(binary.package, binary.bin, binary.features)?);
+    for (package, bin) in binary.extra_bins {
+        let prefix = format!("{package}/");
+        let features: Vec<&str> = binary
+            .extra_features
+            .iter()
+            .filter_map(|f| f.strip_prefix(prefix.as_str()))
+            .collect();
+        guest.binaries.push(build_one(package, bin, &features)?);
+    }
+    for file in binary.files {
+        let host = sh::root().join(file);
+        if !host.is_file() {
+            bail!("{}: data file {file} does not exist", binary.bin);
+        }
+        guest.files.push((host, Path::new(file).to_path_buf()));
+    }
+    guest.args = binary.args.iter().map(|a| (*a).to_owned()).collect();
+    guest.env = binary
+        .env
+        .iter()
+        .map(|(k, v)| ((*k).to_owned(), (*v).to_owned()))
+        .collect();
+    Ok(guest)
+}
+
+/// What one binary reported.
+#[derive(Debug, PartialEq, Eq)]
+pub struct Counts {
+    pub passed: usize,
+    pub failed: usize,
+    /// Why the runner added a failure (see the module docs).
+    pub problem: Option<String>,
+}
+
+/// Counts a binary's console by the contract in the module docs.
+pub fn count(console: &str, status: Option<i32>, timed_out: bool) -> Counts {
+    let (mut passed, mut failed) = (0usize, 0usize);
+    let mut closing = None;
+    for line in console.lines().map(str::trim) {
+        if line.starts_with("test ") && line.ends_with(" ... ok") {
+            passed += 1;
+        } else if line.starts_with("test ") && line.contains(" ... FAILED") {
+            failed += 1;
+        } else if let Some(counts) = parse_counts(line) {
+            closing = Some(counts);
+        }
+    }
+    let problem = if timed_out {
+        Some("killed by the timeout".to_owned())
+    } else if let Some(status) = status.filter(|&s| s == vm::SETUP_FAILED) {
+        Some(format!("the VM could not be set up (status {status})"))
+    } else if status.is_none() {
+        Some("no exit status from the guest (kernel panic or QEMU failure)".to_owned())
+    } else if passed + failed == 0 {
+        Some("ran no test".to_owned())
+    } else if closing.is_none() {
+        Some("no closing `N passed, N failed` line (a panic or crash midway?)".to_owned())
+    } else if closing != Some((passed, failed)) {
+        Some("the closing count does not match the test lines".to_owned())
+    } else if (status == Some(0)) != (failed == 0) {
+        Some(format!(
+            "exit status {} contradicts {failed} failed",
+            status.unwrap_or(-1)
+        ))
+    } else {
+        None
+    };
+    if problem.is_some() {
+        failed += 1;
+    }
+    Counts {
+        passed,
+        failed,
+        problem,
+    }
+}
+
+/// A line that is exactly `P passed, F failed` → (P, F).
+fn parse_counts(line: &str) -> Option<(usize, usize)> {
+    let (p, f) = line.split_once(" passed, ")?;
+    let f = f.strip_suffix(" failed")?;
+    Some((p.parse().ok()?, f.parse().ok()?))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const GOOD: &str =
+        "MYOGRIP-VM: init\ntest a ... ok\nnoise\ntest b ... ok\n2 passed, 0 failed\n";
+
+    #[test]
+    fn a_clean_binary_counts_its_lines() {
+        assert_eq!(
+            count(GOOD, Some(0), false),
+            Counts {
+                passed: 2,
+                failed: 0,
+                problem: None
+            }
+        );
+    }
+
+    #[test]
+    fn a_failed_test_counts_once_when_the_binary_says_so() {
+        let log = "test a ... FAILED\n  reason: x\ntest b ... ok\n1 passed, 1 failed\n";
+        let c = count(log, Some(1), false);
+        assert_eq!((c.passed, c.failed, c.problem), (1, 1, None));
+    }
+
+    #[test]
+    fn a_panic_midway_adds_a_failure() {
+        let c = count("test a ... ok\nthread 'main' panicked\n", Some(101), false);
+        assert_eq!((c.passed, c.failed), (1, 1));
+        assert!(c.problem.unwrap().contains("closing"));
+    }
+
+    #[test]
+    fn a_timeout_or_a_dead_guest_fails_even_with_every_line_printed() {
+        assert_eq!(count(GOOD, None, true).failed, 1);
+        assert_eq!(count(GOOD, None, false).failed, 1);
+        assert_eq!(count(GOOD, Some(vm::SETUP_FAILED), false).failed, 1);
+    }
+
+    #[test]
+    fn contradictions_and_silence_are_failures() {
+        assert_eq!(count(GOOD, Some(1), false).failed, 1);
+        let wrong_sum = "test a ... ok\n3 passed, 0 failed\n";
+        assert_eq!(count(wrong_sum, Some(0), false).failed, 1);
+        assert_eq!(count("0 passed, 0 failed\n", Some(0), false).failed, 1);
+    }
+
+    #[test]
+    fn every_registered_binary_is_unique_and_bounded() {
+        for (i, b) in SIL_BINARIES.iter().enumerate() {
+            assert!(
+                SIL_BINARIES[..i].iter().all(|o| o.bin != b.bin),
+                "{}",
+                b.bin
+            );
+            assert!(b.timeout > Duration::from_secs(10), "{}", b.bin);
+            for feature in b.extra_features {
+                let (package, _) = feature.split_once('/').expect("package/feature");
+                assert!(
+                    b.extra_bins.iter().any(|(p, _)| *p == package),
+                    "{}: {feature} names no extra bin's package",
+                    b.bin
+                );
+            }
+        }
+    }
+}
