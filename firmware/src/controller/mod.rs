@@ -55,8 +55,9 @@
 //! # Memory
 //!
 //! The active model's image is copied into a RAM buffer of [`MAX_ACTIVE_IMAGE_BYTES`]
-//! (NOR flash is read through `ReadNorFlash`, not mapped) and the network borrows its
-//! weights from there, one step at a time.
+//! (NOR flash is read through `ReadNorFlash`, not mapped); at activation its weights are
+//! copied into shared's packed layout ([`MAX_PACKED_GROUPS`]), which the tick's network
+//! step reads, with the network state ([`NetState`]) kept in the active model.
 pub mod compat;
 mod faults;
 pub mod ports;
@@ -77,9 +78,9 @@ use myogrip_shared::emg::schedule::DEFAULT_CONTROL_PERIOD_US;
 use myogrip_shared::emg::{FeatureExtractor, MAX_CHANNELS, TickSchedule};
 use myogrip_shared::fixed::ACT_ONE;
 use myogrip_shared::joints::{JOINT_COUNT, TOUCH_COUNT};
-use myogrip_shared::model::{CRC_LEN, Model, ModelError};
+use myogrip_shared::model::{Model, ModelError};
 use myogrip_shared::network::{
-    MAX_HIDDEN, MAX_INPUTS, MAX_OUTPUTS, NetworkQ, QuantWeights, Topology, targets_centideg,
+    MAX_HIDDEN, MAX_INPUTS, MAX_OUTPUTS, NetState, PACK_LANES, PackedNet, targets_centideg,
 };
 use myogrip_shared::protocol::{
     self, ControllerHeartbeat, DETAIL_NONE, Fault, FaultReason, HEARTBEAT_PERIOD_MS, JointAngles,
@@ -94,6 +95,13 @@ use slots::SlotHeader;
 /// and keeps the controller's RAM near 5 KiB of the 16 KiB budget. Larger images are
 /// refused with `SizeTooLarge` (the protocol's "at most its slot size").
 pub const MAX_ACTIVE_IMAGE_BYTES: usize = 4096;
+/// The active model's weights in shared's packed layout ([`PackedNet`]), groups of
+/// [`PACK_LANES`]: every model that fits [`MAX_ACTIVE_IMAGE_BYTES`] fits (its weights are
+/// fewer than half as many, and each of its at most `MAX_HIDDEN + MAX_OUTPUTS` rows is
+/// padded by less than one group). 5.3 KiB: a packed RAM copy makes the tick's network
+/// step about 4× cheaper than reading the image's little-endian bytes (fw bench).
+pub const MAX_PACKED_GROUPS: usize =
+    MAX_ACTIVE_IMAGE_BYTES / 2 / PACK_LANES + MAX_HIDDEN + MAX_OUTPUTS;
 /// Frames waiting for the CAN port: one tick's 4 targets, a heartbeat, fault frames and a
 /// transfer reply fit; when full the oldest is dropped (a stale target is worthless).
 pub const TX_QUEUE_LEN: usize = 16;
@@ -149,17 +157,12 @@ struct Active {
     slot: SlotId,
     seq: u32,
     image_crc: u32,
-    topology: Topology,
-    hidden_shift: u8,
-    output_shift: u8,
-    /// Weight bytes within the RAM buffer.
-    weights_start: usize,
-    weights_end: usize,
+    /// Shape and shifts of the weights in [`Controller`]'s packed copy.
+    net: PackedNet,
     channels: usize,
     extractor: FeatureExtractor,
     emg: EmgMonitor,
-    hidden: [i16; MAX_HIDDEN],
-    outputs: [i16; MAX_OUTPUTS],
+    state: NetState,
 }
 
 /// Flat and saturated detection per channel, checked once per tick.
@@ -219,6 +222,9 @@ pub struct Controller<B: CanBus, F, W> {
     config: DeviceConfig,
     geometry: Option<Geometry>,
     buf: [u8; MAX_ACTIVE_IMAGE_BYTES],
+    /// The active model's weights, packed (outside `Active` so that activating packs in
+    /// place instead of moving 5.3 KiB through the stack).
+    packed: [[i16; PACK_LANES]; MAX_PACKED_GROUPS],
     active: Option<Active>,
     boot: BootReport,
     /// Highest slot sequence seen on flash (a new image gets one more).
@@ -269,6 +275,7 @@ where
             config,
             geometry,
             buf: [0xFF; MAX_ACTIVE_IMAGE_BYTES],
+            packed: [[0; PACK_LANES]; MAX_PACKED_GROUPS],
             active: None,
             boot: BootReport {
                 a: SlotStatus::NotRead,
@@ -458,7 +465,7 @@ where
     pub fn outputs(&self) -> [i16; JOINT_COUNT] {
         let mut out = [0; JOINT_COUNT];
         if let Some(a) = &self.active {
-            for (dst, src) in out.iter_mut().zip(&a.outputs) {
+            for (dst, src) in out.iter_mut().zip(a.state.get(a.net.topology()).1) {
                 *dst = *src;
             }
         }
@@ -561,39 +568,17 @@ where
         {
             *dst = if self.touch >> i & 1 == 1 { ACT_ONE } else { 0 };
         }
-        let weights = QuantWeights {
-            hidden_shift: a.hidden_shift,
-            output_shift: a.output_shift,
-            bytes: self
-                .buf
-                .get(a.weights_start..a.weights_end)
-                .unwrap_or_default(),
-        };
-        let (h, o) = (
-            usize::from(a.topology.hidden),
-            usize::from(a.topology.outputs),
-        );
         let n_inputs = channels + TOUCH_COUNT;
-        let stepped = NetworkQ::new(a.topology, weights).and_then(|mut net| {
-            net.set_state(
-                a.hidden.get(..h).unwrap_or_default(),
-                a.outputs.get(..o).unwrap_or_default(),
-            )?;
-            net.step(inputs.get(..n_inputs).unwrap_or_default())?;
-            let (hidden, outputs) = net.state();
-            for (dst, src) in a.hidden.iter_mut().zip(hidden) {
-                *dst = *src;
-            }
-            for (dst, src) in a.outputs.iter_mut().zip(outputs) {
-                *dst = *src;
-            }
-            Ok(())
-        });
-        if stepped.is_err() {
+        let inputs = inputs.get(..n_inputs).unwrap_or_default();
+        let Ok(outputs) = a.net.step(&self.packed, &mut a.state, inputs) else {
             self.counters.network_errors = self.counters.network_errors.saturating_add(1);
             return self.targets;
+        };
+        let mut y = [0i16; JOINT_COUNT];
+        for (dst, src) in y.iter_mut().zip(outputs) {
+            *dst = *src;
         }
-        let wanted = targets_centideg(&a.outputs);
+        let wanted = targets_centideg(&y);
         safety::rate_limit(&self.targets, &wanted, self.step_limit)
     }
 
@@ -861,40 +846,24 @@ where
         let image = self.buf.get(..len).unwrap_or_default();
         let model = Model::decode(image).map_err(SlotStatus::ModelInvalid)?;
         compat::check(&model, &self.config).map_err(SlotStatus::Incompatible)?;
-        // The weights are the body's last field, so they end right before the CRC.
-        let weights_end = len.saturating_sub(CRC_LEN);
-        let weights_start = weights_end.saturating_sub(model.weights.len());
-        let located = image
-            .get(weights_start..weights_end)
-            .is_some_and(|w| core::ptr::eq(w.as_ptr(), model.weights.as_ptr()));
-        if !located {
-            return Err(SlotStatus::ModelInvalid(ModelError::Shape(
-                myogrip_shared::model::ShapeError::WeightBytes {
-                    expected: model.weights.len(),
-                    found: 0,
-                },
-            )));
-        }
         let extractor = FeatureExtractor::new(&model.features)
             .map_err(|e| SlotStatus::ModelInvalid(ModelError::FeatureParams(e)))?;
         let schedule = TickSchedule::new(model.features.rate_mhz, model.control_period_us)
             .map_err(|_| SlotStatus::Incompatible(Incompatibility::Schedule))?;
-        let quant = model.quant_weights();
+        // Last of the checks: it writes the packed weights only once it cannot fail (every
+        // model that fits the buffer fits `packed`), so a refusal keeps the running model.
+        let net = PackedNet::pack(model.topology, model.quant_weights(), &mut self.packed)
+            .map_err(|e| SlotStatus::ModelInvalid(ModelError::Network(e)))?;
         let period = model.control_period_us;
         self.active = Some(Active {
             slot,
             seq,
             image_crc,
-            topology: model.topology,
-            hidden_shift: quant.hidden_shift,
-            output_shift: quant.output_shift,
-            weights_start,
-            weights_end,
+            net,
             channels: model.features.used_channels(),
             extractor,
             emg: EmgMonitor::new(model.features.temg, model.features.emgmax, period),
-            hidden: [0; MAX_HIDDEN],
-            outputs: [0; MAX_OUTPUTS],
+            state: NetState::new(),
         });
         self.schedule = Some(schedule);
         self.apply_timing(period);

@@ -56,10 +56,10 @@ fn checked_design(
 
 /// Ideal coefficients `(b0, a1, a2)` of `H(z) = b0 (1 - 2z⁻¹ + z⁻²) / (1 + a1 z⁻¹ + a2 z⁻²)`,
 /// the bilinear transform of `s² / (s² + √2 ω s + ω²)` with the cut-off pre-warped
-/// (`K = tan(π fc / fs)`). f64 through libm: the same bits on every target.
+/// (`K = tan(π fc / fs)`). f64 in software: the same bits on every target.
 fn design_f64(rate_mhz: u32, cutoff_hz: u16) -> (f64, f64, f64) {
     let fs = f64::from(rate_mhz) / 1000.0;
-    let k = libm::tan(core::f64::consts::PI * f64::from(cutoff_hz) / fs);
+    let k = tan_to_pi_4(core::f64::consts::PI * f64::from(cutoff_hz) / fs);
     let k2 = k * k;
     let sqrt2k = core::f64::consts::SQRT_2 * k;
     let norm = 1.0 + sqrt2k + k2;
@@ -68,6 +68,57 @@ fn design_f64(rate_mhz: u32, cutoff_hz: u16) -> (f64, f64, f64) {
         2.0 * (k2 - 1.0) / norm,
         (1.0 - sqrt2k + k2) / norm,
     )
+}
+
+/// `tan(x)` for `0 ≤ x ≤ π/4`, bit for bit what `libm::tan` returns there: libm's kernel
+/// (FreeBSD `k_tan.c`, below) with its reduced argument's tail 0, which is the path
+/// `libm::tan` itself takes for `2⁻²⁷ ≤ |x| ≤ π/4`. Valid cut-offs give
+/// `π/1000 ≤ x ≤ π/4` (`fc ≤ fs/4`; the high word of x stays ≤ that of π/4 even with the
+/// rounding of `π·fc/fs`). Calling `libm::tan` instead links its argument reduction for huge
+/// arguments (`rem_pio2_large`), ≈ 7 KB of flash that this range never uses.
+///
+/// Kernel: Copyright 2004 Sun Microsystems, Inc. All Rights Reserved. Permission to use,
+/// copy, modify, and distribute this software is freely granted, provided that this notice
+/// is preserved. (Via the `libm` crate, `src/math/k_tan.rs`.)
+// The constants are the kernel's own decimal spellings, kept verbatim so they can be checked
+// against it (they round to the same f64s; the test compares results bit for bit).
+#[allow(clippy::excessive_precision)]
+fn tan_to_pi_4(x: f64) -> f64 {
+    const T: [f64; 13] = [
+        3.33333333333334091986e-01,
+        1.33333333333201242699e-01,
+        5.39682539762260521377e-02,
+        2.18694882948595424599e-02,
+        8.86323982359930005737e-03,
+        3.59207910759131235356e-03,
+        1.45620945432529025516e-03,
+        5.88041240820264096874e-04,
+        2.46463134818469906812e-04,
+        7.81794442939557092300e-05,
+        7.14072491382608190305e-05,
+        -1.85586374855275456654e-05,
+        2.59073051863633712884e-05,
+    ];
+    // 0x3FE921FB54442D18, the kernel's PIO4.
+    const PIO4: f64 = core::f64::consts::FRAC_PI_4;
+    const PIO4_LO: f64 = 3.06161699786838301793e-17;
+    let mut x = x;
+    // |x| ≥ 0.6744: tan(x) = tan(π/4 − y) from tan(y), for accuracy (x ≥ 0 here).
+    let big = (x.to_bits() >> 32) as u32 & 0x7fff_ffff >= 0x3FE5_9428;
+    if big {
+        x = (PIO4 - x) + PIO4_LO;
+    }
+    let z = x * x;
+    let w = z * z;
+    let r = T[1] + w * (T[3] + w * (T[5] + w * (T[7] + w * (T[9] + w * T[11]))));
+    let v = z * (T[2] + w * (T[4] + w * (T[6] + w * (T[8] + w * (T[10] + w * T[12])))));
+    let s = z * x;
+    let r = z * (s * (r + v)) + s * T[0];
+    let w = x + r;
+    if big {
+        return 1.0 - 2.0 * (x + (r - w * w / (w + 1.0)));
+    }
+    w
 }
 
 /// `v` in Q2.30, rounded, saturated to the `i32` range (never reached: the cut-off rules keep
@@ -259,6 +310,38 @@ mod tests {
                 "{octave_below} vs {expected}"
             );
             assert!(gain_f64(rate, cut, 0.0) < 1e-12);
+        }
+    }
+
+    #[test]
+    fn tan_is_libm_tan_bit_for_bit_on_the_design_range() {
+        // Every x that a valid design can pass: (0, π/4] densely, the ends, and the
+        // arguments of every rate/cut-off pair the vectors, the trainer and the tests use.
+        let pi_4 = core::f64::consts::FRAC_PI_4;
+        let mut xs: Vec<f64> = (1..=200_000)
+            .map(|i| pi_4 * f64::from(i) / 200_000.0)
+            .collect();
+        xs.extend([
+            pi_4,
+            f64::from_bits(pi_4.to_bits() + 1),
+            0.6744,
+            0.67434,
+            3e-3,
+        ]);
+        for rate in [2_667_683u32, 1_000_000, 200_000, 4_000_000, 2_000_000] {
+            for cut in 1..=(rate / 4000) as u16 {
+                if check_cutoff(rate, cut).is_ok() {
+                    let fs = f64::from(rate) / 1000.0;
+                    xs.push(core::f64::consts::PI * f64::from(cut) / fs);
+                }
+            }
+        }
+        for x in xs {
+            assert_eq!(
+                tan_to_pi_4(x).to_bits(),
+                libm::tan(x).to_bits(),
+                "x = {x:e}"
+            );
         }
     }
 

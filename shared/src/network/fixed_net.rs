@@ -2,11 +2,370 @@
 
 use super::error::{Layer, NetworkError, check_len, check_shift};
 use super::tanh::tanh_act;
-use super::{MAX_HIDDEN, MAX_OUTPUTS, QuantWeights, Topology};
-use crate::fixed::ACT_FRAC_BITS;
+use super::{MAX_HIDDEN, MAX_INPUTS, MAX_OUTPUTS, QuantWeights, Topology};
+use crate::fixed::{ACT_FRAC_BITS, ACT_ONE};
+
+/// Weights per packed group: a packed row is a whole number of groups, so the dot product
+/// runs without a remainder loop; one group is four `SMLALD`s on Cortex-M4.
+pub const PACK_LANES: usize = 8;
+/// Length of an activation buffer: `[hidden | 1.0 | inputs | padding]` at the maxima.
+const MAX_ACTS: usize = round_up(MAX_HIDDEN + 1 + MAX_INPUTS);
+
+const fn round_up(len: usize) -> usize {
+    len.div_ceil(PACK_LANES) * PACK_LANES
+}
+
+/// The recurrent state of a network, kept apart from its weights so that a caller (the
+/// firmware) can own both and step without rebuilding anything.
+///
+/// Two activation buffers of layout `[hidden | 1.0 | inputs | padding]` take turns: a step's
+/// hidden layer reads one (the previous hidden states, the bias input, this step's inputs)
+/// and writes the new hidden states into the other, which the output layer then reads
+/// (new hidden states, bias input; its remaining entries meet zero weights). No state is
+/// copied. 2 · 160 + 32 bytes whatever the topology.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct NetState {
+    acts: [[i16; MAX_ACTS]; 2],
+    /// Which buffer holds the current hidden states (0 or 1).
+    current: usize,
+    outputs: [i16; MAX_OUTPUTS],
+}
+
+impl Default for NetState {
+    fn default() -> Self {
+        NetState {
+            acts: [[0; MAX_ACTS]; 2],
+            current: 0,
+            outputs: [0; MAX_OUTPUTS],
+        }
+    }
+}
+
+impl NetState {
+    /// At rest: every hidden and output state 0.
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// The current `(hidden, outputs)` states of a network of shape `topology`.
+    pub fn get(&self, topology: Topology) -> (&[i16], &[i16]) {
+        let (h, o) = (
+            usize::from(topology.hidden).min(MAX_HIDDEN),
+            usize::from(topology.outputs).min(MAX_OUTPUTS),
+        );
+        let hidden = self.acts.get(self.current & 1).map_or(&[][..], |b| &b[..h]);
+        (hidden, &self.outputs[..o])
+    }
+
+    /// Overwrites both states (any Q2.14 value is accepted, even outside tanh's range).
+    pub fn set(
+        &mut self,
+        topology: Topology,
+        hidden: &[i16],
+        outputs: &[i16],
+    ) -> Result<(), NetworkError> {
+        let (h, o) = (usize::from(topology.hidden), usize::from(topology.outputs));
+        if hidden.len() != h || outputs.len() != o || h > MAX_HIDDEN || o > MAX_OUTPUTS {
+            return Err(NetworkError::StateLengthMismatch {
+                hidden: h,
+                outputs: o,
+            });
+        }
+        let current = self.current & 1;
+        self.acts[current][..h].copy_from_slice(hidden);
+        self.outputs[..o].copy_from_slice(outputs);
+        Ok(())
+    }
+}
+
+/// Where a layer's row weights come from: the model file's LE bytes or a packed copy.
+trait Rows {
+    /// Calls `each` with the exact sum `Σ w·a` of every row of `layer` in order, over the
+    /// activation buffer `acts` (`[hidden | 1.0 | inputs | ..]` for the hidden layer,
+    /// `[hidden | 1.0 | ..]` for the output layer).
+    fn for_each_sum(&self, layer: Layer, acts: &[i16], each: impl FnMut(i64));
+}
+
+/// Rows as the model file stores them: LE `i16`, hidden `[inputs, hidden, bias]`, output
+/// `[hidden, bias]` (module docs).
+struct FileRows<'a> {
+    topology: Topology,
+    hidden: &'a [u8],
+    output: &'a [u8],
+}
+
+impl Rows for FileRows<'_> {
+    fn for_each_sum(&self, layer: Layer, acts: &[i16], mut each: impl FnMut(i64)) {
+        let t = self.topology;
+        let (n_in, n_h) = (usize::from(t.inputs), usize::from(t.hidden));
+        let (a_hidden, rest) = acts.split_at(acts.len().min(n_h));
+        let (a_bias, a_in) = rest.split_at(rest.len().min(1));
+        match layer {
+            Layer::Hidden => {
+                for row in self.hidden.chunks_exact(2 * t.hidden_row_len()) {
+                    let (w_in, rest) = row.split_at(2 * n_in);
+                    let (w_hidden, w_bias) = rest.split_at(2 * n_h);
+                    each(dot_le(w_in, a_in) + dot_le(w_hidden, a_hidden) + dot_le(w_bias, a_bias));
+                }
+            }
+            Layer::Output => {
+                for row in self.output.chunks_exact(2 * t.output_row_len()) {
+                    each(dot_le(row, acts));
+                }
+            }
+        }
+    }
+}
+
+/// `Σ q·a` over LE i16 weight bytes, exact (see [`neuron`] for the bound).
+#[inline]
+fn dot_le(weights: &[u8], activations: &[i16]) -> i64 {
+    let (pairs, _) = weights.as_chunks::<2>();
+    let mut sum = 0i64;
+    for (pair, &a) in pairs.iter().zip(activations) {
+        sum += i64::from(i32::from(i16::from_le_bytes(*pair)) * i32::from(a));
+    }
+    sum
+}
+
+/// Rows in the packed layout ([`PackedNet`]): each a whole number of groups.
+struct PackedRows<'a> {
+    hidden: &'a [[i16; PACK_LANES]],
+    output: &'a [[i16; PACK_LANES]],
+    hidden_groups: usize,
+    output_groups: usize,
+}
+
+impl Rows for PackedRows<'_> {
+    #[inline]
+    fn for_each_sum(&self, layer: Layer, acts: &[i16], mut each: impl FnMut(i64)) {
+        let (rows, groups) = match layer {
+            Layer::Hidden => (self.hidden, self.hidden_groups),
+            Layer::Output => (self.output, self.output_groups),
+        };
+        let (acts, _) = acts.as_chunks::<PACK_LANES>();
+        let acts = acts.get(..groups).unwrap_or_default();
+        if groups == 0 {
+            return;
+        }
+        for row in rows.chunks_exact(groups) {
+            each(dot_packed(row, acts));
+        }
+    }
+}
+
+/// `Σ q·a` over packed groups, exact.
+///
+/// Speed (Cortex-M4, measured by `cargo xtask fw bench`): LLVM's ARM "parallel DSP" pass
+/// turns each pair of adjacent `i16 × i16 → i64` terms into one 32-bit load of each operand
+/// and one `SMLALD` (two exact MACs into the 64-bit sum). It gives up on a basic block with
+/// more than 16 such loads (one group of 8 has exactly 16), and the loop unroller would make
+/// bigger blocks, so on ARM the empty `black_box` (an empty inline-asm statement: no
+/// instruction) keeps the loop from being unrolled. Measured (fw bench): ≈ 15 instructions
+/// per 8 weights instead of 8 `LDRSH` pairs + 8 `SMLALBB` + the loop.
+#[inline]
+fn dot_packed(weights: &[[i16; PACK_LANES]], acts: &[[i16; PACK_LANES]]) -> i64 {
+    let mut sum = 0i64;
+    for (w, a) in weights.iter().zip(acts) {
+        #[cfg(target_arch = "arm")]
+        core::hint::black_box(());
+        for k in 0..PACK_LANES {
+            sum += i64::from(i32::from(w[k]) * i32::from(a[k]));
+        }
+    }
+    sum
+}
+
+/// One tick of Eq. 4 over any row storage: see [`NetState`] for the buffers.
+fn step_rows<'s, R: Rows>(
+    t: Topology,
+    shifts: (u8, u8),
+    rows: &R,
+    state: &'s mut NetState,
+    inputs: &[i16],
+) -> Result<&'s [i16], NetworkError> {
+    let (n_in, n_h, n_o) = (
+        usize::from(t.inputs),
+        usize::from(t.hidden),
+        usize::from(t.outputs),
+    );
+    if inputs.len() != n_in {
+        return Err(NetworkError::InputLengthMismatch {
+            expected: n_in,
+            actual: inputs.len(),
+        });
+    }
+    let (hidden_shift, output_shift) = shifts;
+    // Validated topologies fit the buffers; `get` keeps anything else panic-free.
+    let (first, second) = state.acts.split_at_mut(1);
+    let (read, write) = if state.current & 1 == 0 {
+        (&mut first[0], &mut second[0])
+    } else {
+        (&mut second[0], &mut first[0])
+    };
+    if let Some(bias) = read.get_mut(n_h) {
+        *bias = ACT_ONE;
+    }
+    if let Some(bias) = write.get_mut(n_h) {
+        *bias = ACT_ONE;
+    }
+    if let Some(dst) = read.get_mut(n_h + 1..n_h + 1 + n_in) {
+        dst.copy_from_slice(inputs);
+    }
+    // Hidden neurons read the previous hidden states (`read`), write the new ones.
+    let read = &*read;
+    let mut targets = write.iter_mut().zip(read.iter()).take(n_h);
+    rows.for_each_sum(Layer::Hidden, read, |sum| {
+        if let Some((new, &previous)) = targets.next() {
+            *new = neuron(sum, previous, hidden_shift);
+        }
+    });
+    // Output neurons read this step's hidden states.
+    let mut outputs = state.outputs.iter_mut().take(n_o);
+    rows.for_each_sum(Layer::Output, &*write, |sum| {
+        if let Some(out) = outputs.next() {
+            *out = neuron(sum, *out, output_shift);
+        }
+    });
+    state.current ^= 1;
+    Ok(&state.outputs[..n_o.min(MAX_OUTPUTS)])
+}
+
+/// `tanh(y(t-1) + Σ w·a)` for one neuron from its exact row sum (bias included: its input
+/// is 1.0).
+///
+/// The sum is exact in i64 at scale `2^-(14 + shift)`, so any summation order (e.g. a
+/// packed `SMLALD` loop on Cortex-M) gives the same bits. Bound: a product is at most
+/// `2^15 · 2^15 = 2^30`, a row has at most `MAX_INPUTS + MAX_HIDDEN + 1 = 78 < 2^7`
+/// terms, so `|Σ| < 2^37`; the own state aligned to the scale is at most
+/// `2^15 · 2^24 = 2^39`. Hence `|acc| < 2^40`: i64 cannot overflow (an i32 could:
+/// 78 · 2^30 > 2^31), and neither can the i32 product.
+#[inline]
+fn neuron(sum: i64, previous: i16, shift: u8) -> i16 {
+    // `previous · 2^shift` as a 32 × 32 → 64-bit multiply-accumulate (one `SMLAL` on
+    // Cortex-M4, against a dozen instructions for a variable 64-bit shift); shift ≤ 24, so
+    // `1 << shift` fits i32, and the product equals `previous << shift` exactly.
+    let scale = 1i32 << (shift & 31);
+    let acc = sum + i64::from(i32::from(previous)) * i64::from(scale);
+    tanh_act(acc, ACT_FRAC_BITS + u32::from(shift))
+}
+
+/// A validated network shape and shifts for weights in the packed layout, which
+/// [`PackedNet::pack`] writes from a model's [`QuantWeights`]: per hidden row
+/// `[hidden(t-1).., bias, inputs.., 0..]`, per output row `[hidden(t).., bias, 0..]`, each
+/// zero-padded to a multiple of [`PACK_LANES`] (the order of the activation buffers, see
+/// [`NetState`]). Same weights, same exact sums: a packed step equals [`NetworkQ::step`]
+/// bit for bit (tested).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub struct PackedNet {
+    topology: Topology,
+    hidden_shift: u8,
+    output_shift: u8,
+}
+
+impl PackedNet {
+    /// Groups of [`PACK_LANES`] weights the packed layout of `topology` takes.
+    pub const fn groups(topology: Topology) -> usize {
+        let (h, o) = Self::row_groups(topology);
+        topology.hidden as usize * h + topology.outputs as usize * o
+    }
+
+    const fn row_groups(t: Topology) -> (usize, usize) {
+        (
+            round_up(t.hidden_row_len()) / PACK_LANES,
+            round_up(t.output_row_len()) / PACK_LANES,
+        )
+    }
+
+    /// Checks `weights` as [`NetworkQ::new`] does and writes them packed into the first
+    /// [`PackedNet::groups`] groups of `out` (an error if `out` is shorter).
+    pub fn pack(
+        topology: Topology,
+        weights: QuantWeights<'_>,
+        out: &mut [[i16; PACK_LANES]],
+    ) -> Result<PackedNet, NetworkError> {
+        let net = NetworkQ::new(topology, weights)?;
+        let groups = Self::groups(topology);
+        check_len(groups, out.len().min(groups))?;
+        let flat = out.as_flattened_mut();
+        flat[..groups * PACK_LANES].fill(0);
+        let (n_in, n_h) = (usize::from(topology.inputs), usize::from(topology.hidden));
+        let (hg, og) = Self::row_groups(topology);
+        let (hidden_out, output_out) =
+            flat.split_at_mut(usize::from(topology.hidden) * hg * PACK_LANES);
+        let word = |pair: &[u8; 2]| i16::from_le_bytes(*pair);
+        let (hidden_in, _) = net.hidden_weights.as_chunks::<2>();
+        for (src, dst) in hidden_in
+            .chunks_exact(topology.hidden_row_len())
+            .zip(hidden_out.chunks_exact_mut(hg * PACK_LANES))
+        {
+            let (w_in, w_rest) = src.split_at(n_in);
+            for (d, s) in dst.iter_mut().zip(w_rest.iter().chain(w_in)) {
+                *d = word(s);
+            }
+            debug_assert_eq!(w_rest.len(), n_h + 1);
+        }
+        let (output_in, _) = net.output_weights.as_chunks::<2>();
+        for (src, dst) in output_in
+            .chunks_exact(topology.output_row_len())
+            .zip(output_out.chunks_exact_mut(og * PACK_LANES))
+        {
+            for (d, s) in dst.iter_mut().zip(src) {
+                *d = word(s);
+            }
+        }
+        Ok(PackedNet {
+            topology,
+            hidden_shift: net.hidden_shift,
+            output_shift: net.output_shift,
+        })
+    }
+
+    pub fn topology(&self) -> Topology {
+        self.topology
+    }
+
+    /// One tick on `weights` (what [`PackedNet::pack`] wrote, at least
+    /// [`PackedNet::groups`] long) and `state`; `inputs` as for [`NetworkQ::step`].
+    /// Returns the new output states.
+    #[inline]
+    pub fn step<'s>(
+        &self,
+        weights: &[[i16; PACK_LANES]],
+        state: &'s mut NetState,
+        inputs: &[i16],
+    ) -> Result<&'s [i16], NetworkError> {
+        let t = self.topology;
+        let groups = Self::groups(t);
+        let weights = weights
+            .get(..groups)
+            .ok_or(NetworkError::WeightLengthMismatch {
+                expected: groups * PACK_LANES,
+                actual: weights.len() * PACK_LANES,
+            })?;
+        let (hg, og) = Self::row_groups(t);
+        let (hidden, output) = weights.split_at(usize::from(t.hidden) * hg);
+        let rows = PackedRows {
+            hidden,
+            output,
+            hidden_groups: hg,
+            output_groups: og,
+        };
+        step_rows(
+            t,
+            (self.hidden_shift, self.output_shift),
+            &rows,
+            state,
+            inputs,
+        )
+    }
+}
 
 /// The recurrent controller in fixed point. States and inputs are Q2.14; weights stay
-/// borrowed (flash on the MCU); the state is 160 bytes whatever the topology.
+/// borrowed (flash on the MCU) in the model file's layout; the state is a [`NetState`].
+/// For the fastest step on Cortex-M, copy the weights into the packed layout
+/// ([`PackedNet`]); both give the same bits.
 #[derive(Clone, Debug)]
 pub struct NetworkQ<'a> {
     topology: Topology,
@@ -14,8 +373,7 @@ pub struct NetworkQ<'a> {
     output_shift: u8,
     hidden_weights: &'a [u8],
     output_weights: &'a [u8],
-    hidden: [i16; MAX_HIDDEN],
-    outputs: [i16; MAX_OUTPUTS],
+    state: NetState,
 }
 
 impl<'a> NetworkQ<'a> {
@@ -40,8 +398,7 @@ impl<'a> NetworkQ<'a> {
             output_shift: weights.output_shift,
             hidden_weights,
             output_weights,
-            hidden: [0; MAX_HIDDEN],
-            outputs: [0; MAX_OUTPUTS],
+            state: NetState::new(),
         })
     }
 
@@ -51,100 +408,38 @@ impl<'a> NetworkQ<'a> {
 
     /// Back to rest: every hidden and output state 0.
     pub fn reset(&mut self) {
-        self.hidden = [0; MAX_HIDDEN];
-        self.outputs = [0; MAX_OUTPUTS];
+        self.state = NetState::new();
     }
 
     /// The current `(hidden, outputs)` states, `topology.hidden` and `topology.outputs` long.
     pub fn state(&self) -> (&[i16], &[i16]) {
-        // Lengths are within the arrays: checked against MAX_* in `new`.
-        (
-            &self.hidden[..self.topology.hidden as usize],
-            self.outputs(),
-        )
+        self.state.get(self.topology)
     }
 
     /// The current output states (the last step's result).
     pub fn outputs(&self) -> &[i16] {
-        &self.outputs[..self.topology.outputs as usize]
+        self.state.get(self.topology).1
     }
 
     /// Overwrites both states (any Q2.14 value is accepted, even outside tanh's range).
     pub fn set_state(&mut self, hidden: &[i16], outputs: &[i16]) -> Result<(), NetworkError> {
-        let (h, o) = (
-            self.topology.hidden as usize,
-            self.topology.outputs as usize,
-        );
-        if hidden.len() != h || outputs.len() != o {
-            return Err(NetworkError::StateLengthMismatch {
-                hidden: h,
-                outputs: o,
-            });
-        }
-        self.hidden[..h].copy_from_slice(hidden);
-        self.outputs[..o].copy_from_slice(outputs);
-        Ok(())
+        self.state.set(self.topology, hidden, outputs)
     }
 
     /// One tick: `inputs` are the EMG features then the touch bits (0 or 16384), Q2.14.
     /// Returns the new output states.
     pub fn step(&mut self, inputs: &[i16]) -> Result<&[i16], NetworkError> {
-        let t = self.topology;
-        let (n_inputs, n_hidden, n_outputs) =
-            (t.inputs as usize, t.hidden as usize, t.outputs as usize);
-        if inputs.len() != n_inputs {
-            return Err(NetworkError::InputLengthMismatch {
-                expected: n_inputs,
-                actual: inputs.len(),
-            });
-        }
-        // Hidden neurons read the previous step's hidden states, so keep a copy (128 B).
-        let previous = self.hidden;
-        let previous = &previous[..n_hidden];
-        let hidden_rows = self.hidden_weights.chunks_exact(2 * t.hidden_row_len());
-        for (state, row) in self.hidden[..n_hidden].iter_mut().zip(hidden_rows) {
-            *state = neuron(row, [inputs, previous], *state, self.hidden_shift);
-        }
-        // Output neurons read this step's hidden states.
-        let hidden = &self.hidden[..n_hidden];
-        let output_rows = self.output_weights.chunks_exact(2 * t.output_row_len());
-        for (state, row) in self.outputs[..n_outputs].iter_mut().zip(output_rows) {
-            *state = neuron(row, [hidden, &[]], *state, self.output_shift);
-        }
-        Ok(&self.outputs[..n_outputs])
+        let rows = FileRows {
+            topology: self.topology,
+            hidden: self.hidden_weights,
+            output: self.output_weights,
+        };
+        step_rows(
+            self.topology,
+            (self.hidden_shift, self.output_shift),
+            &rows,
+            &mut self.state,
+            inputs,
+        )
     }
-}
-
-/// `tanh(y(t-1) + Σ w·a)` for one neuron: `row` holds its LE i16 weights, one per
-/// activation of `sources` in order, then the bias (whose input is 1.0).
-///
-/// The sum is exact in i64 at scale `2^-(14 + shift)`, so any summation order (e.g. a
-/// packed `SMLALD` loop on Cortex-M) gives the same bits. Bound: a product is at most
-/// `2^15 · 2^15 = 2^30`, a row has at most `MAX_INPUTS + MAX_HIDDEN + 1 = 78 < 2^7`
-/// terms, so `|Σ| < 2^37`; the own state aligned to the scale is at most
-/// `2^15 · 2^24 = 2^39`. Hence `|acc| < 2^40`: i64 cannot overflow (an i32 could:
-/// 78 · 2^30 > 2^31), and neither can the i32 product.
-#[inline]
-fn neuron(row: &[u8], sources: [&[i16]; 2], previous: i16, shift: u8) -> i16 {
-    let mut acc = i64::from(previous) << shift;
-    let (mut weights, _) = row.as_chunks::<2>();
-    for source in sources {
-        let (these, rest) = weights.split_at(source.len().min(weights.len()));
-        acc += dot(these, source);
-        weights = rest;
-    }
-    if let Some(bias) = weights.first() {
-        acc += i64::from(i16::from_le_bytes(*bias)) << ACT_FRAC_BITS;
-    }
-    tanh_act(acc, ACT_FRAC_BITS + u32::from(shift))
-}
-
-/// `Σ q·a`, exact (see [`neuron`] for the bound).
-#[inline]
-fn dot(weights: &[[u8; 2]], activations: &[i16]) -> i64 {
-    let mut sum = 0i64;
-    for (pair, &a) in weights.iter().zip(activations) {
-        sum += i64::from(i32::from(i16::from_le_bytes(*pair)) * i32::from(a));
-    }
-    sum
 }

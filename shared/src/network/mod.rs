@@ -10,8 +10,15 @@
 //!   bits are 0 or 16384; states stay in `[-16384, 16384]` after a step.
 //! - Weights ([`QuantWeights`]): LE `i16` bytes, hidden rows `[inputs.., hidden(t-1).., bias]`
 //!   then output rows `[hidden(t).., bias]`, each layer with one shift `0..=MAX_WEIGHT_SHIFT`
-//!   (`w = q · 2^-shift`). [`NetworkQ`] borrows them (flash on the MCU) and keeps 160 bytes
-//!   of state in fixed arrays; a step uses 128 more bytes of stack.
+//!   (`w = q · 2^-shift`). [`NetworkQ`] borrows them (flash on the MCU) and keeps its state in
+//!   a [`NetState`] (two `[hidden | 1.0 | inputs]` activation buffers that take turns, and
+//!   the outputs; 352 bytes, no copy per step). [`PackedNet`] runs the same step on a copy
+//!   of the weights in a packed layout (rows reordered to the buffers' order and zero-padded
+//!   to groups of [`PACK_LANES`]), which the firmware keeps in RAM: on Cortex-M4 its dot
+//!   products compile to `SMLALD` (two exact MACs per instruction). Measured with
+//!   `cargo xtask fw bench` (default topology): 7.9k instructions per step, against 12.2k
+//!   for the byte-reading step it replaced; bit-identical (test
+//!   `packed_steps_equal_file_steps_bit_for_bit`).
 //! - Accumulation: exact, in i64, at scale `2^-(14 + shift)`: `Σ q·a + bias·2^14 +
 //!   y(t-1)·2^shift`. Exact integer sums do not depend on the summation order, so a packed
 //!   `SMLALD` loop on Cortex-M (or any other order) gives the same bits. `|acc| < 2^40`
@@ -66,7 +73,7 @@ mod targets;
 mod tests;
 
 pub use error::{Layer, MAX_WEIGHT_SHIFT, NetworkError};
-pub use fixed_net::NetworkQ;
+pub use fixed_net::{NetState, NetworkQ, PACK_LANES, PackedNet};
 pub use quantize::{dequantize, dequantize_layer, quantize, quantize_layer};
 pub use reference::NetworkF32;
 pub use targets::{

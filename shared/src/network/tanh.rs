@@ -87,12 +87,10 @@ pub(crate) fn tanh_magnitude_q32(magnitude: u64, frac_bits: u32) -> u64 {
     if magnitude >= (LAST_INDEX as u64) << (f - STEP_BITS) {
         return 1 << 32;
     }
-    // magnitude < 2^(f+3), so x23 < 2^26: fits u32.
-    let x23 = if f >= X_FRAC_BITS {
-        magnitude >> (f - X_FRAC_BITS)
-    } else {
-        magnitude << (X_FRAC_BITS - f)
-    } as u32;
+    // magnitude < 2^(f+3) ≤ 2^41, so x23 < 2^26 fits u32. One right shift for both
+    // directions: m · 2^(23-f) = (m · 2^9) / 2^(f-14) with f - 14 ≥ 0 and m · 2^9 < 2^50
+    // (a single variable 64-bit shift on Cortex-M4 instead of two and a select).
+    let x23 = ((magnitude << (X_FRAC_BITS - ACT_FRAC_BITS)) >> (f - ACT_FRAC_BITS)) as u32;
     // x23 < LAST_INDEX · 2^16 makes index + 1 ≤ LAST_INDEX; `min` lets the compiler see it.
     let index = ((x23 >> 16) as usize).min(LAST_INDEX - 1);
     let fraction = x23 & 0xFFFF;
@@ -109,8 +107,13 @@ pub(crate) fn tanh_magnitude_q32(magnitude: u64, frac_bits: u32) -> u64 {
 #[inline]
 pub(crate) fn tanh_act(acc: i64, frac_bits: u32) -> i16 {
     let magnitude = tanh_magnitude_q32(acc.unsigned_abs(), frac_bits);
-    // Q0.32 → Q2.14; magnitude ≤ 2^32 so the sum cannot overflow and the result ≤ 16384.
-    let rounded = ((magnitude + (1 << 17)) >> 18) as i16;
+    // Q0.32 → Q2.14, `(m + 2^17) >> 18`, in u32 (magnitude ≤ 2^32; only 2^32 itself, i.e.
+    // ±1, misses u32): `((m >> 1) + 2^16) >> 17` is the same floor, since adding the
+    // dropped half bit cannot reach the next multiple of 2^17.
+    let rounded = match u32::try_from(magnitude) {
+        Ok(m) => (((m >> 1) + (1 << 16)) >> 17) as i16,
+        Err(_) => ACT_ONE,
+    };
     debug_assert!(rounded <= ACT_ONE);
     if acc < 0 { -rounded } else { rounded }
 }

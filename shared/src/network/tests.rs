@@ -613,3 +613,89 @@ fn quantize_rejects_non_finite_huge_and_wrong_lengths() {
         }
     );
 }
+
+/// The packed layout (the firmware's) against the file layout, bit for bit: random shapes
+/// (odd and even row lengths, both maxima), raw i16 weights over the full range, random
+/// shifts, states set anywhere in i16, 20 steps each, and reset in between.
+#[test]
+fn packed_steps_equal_file_steps_bit_for_bit() {
+    let mut rng = ChaCha8Rng::seed_from_u64(41);
+    let mut shapes = vec![Topology::DEFAULT, MAX_TOPOLOGY, Topology::for_channels(2)];
+    for _ in 0..40 {
+        shapes.push(Topology {
+            inputs: rng.random_range(1..=MAX_INPUTS as u8),
+            hidden: rng.random_range(1..=MAX_HIDDEN as u8),
+            outputs: rng.random_range(1..=MAX_OUTPUTS as u8),
+        });
+    }
+    for topology in shapes {
+        let bytes: Vec<u8> = (0..2 * topology.param_count())
+            .map(|_| rng.random())
+            .collect();
+        let q = QuantWeights {
+            hidden_shift: rng.random_range(0..=MAX_WEIGHT_SHIFT),
+            output_shift: rng.random_range(0..=MAX_WEIGHT_SHIFT),
+            bytes: &bytes,
+        };
+        let mut file = NetworkQ::new(topology, q).unwrap();
+        let mut packed_weights = vec![[0i16; PACK_LANES]; PackedNet::groups(topology)];
+        let packed = PackedNet::pack(topology, q, &mut packed_weights).unwrap();
+        let mut state = NetState::new();
+        let (h, o) = (topology.hidden as usize, topology.outputs as usize);
+        let hidden: Vec<i16> = (0..h).map(|_| rng.random()).collect();
+        let outputs: Vec<i16> = (0..o).map(|_| rng.random()).collect();
+        file.set_state(&hidden, &outputs).unwrap();
+        state.set(topology, &hidden, &outputs).unwrap();
+        assert_eq!(state.get(topology), file.state());
+        for step in 0..20 {
+            if step == 10 {
+                file.reset();
+                state = NetState::new();
+            }
+            let inputs: Vec<i16> = (0..topology.inputs as usize)
+                .map(|_| {
+                    if step % 3 == 0 {
+                        rng.random()
+                    } else {
+                        random_activation(&mut rng)
+                    }
+                })
+                .collect();
+            let expected = file.step(&inputs).unwrap().to_vec();
+            let got = packed.step(&packed_weights, &mut state, &inputs).unwrap();
+            assert_eq!(got, &expected[..], "{topology:?} step {step}");
+            assert_eq!(
+                state.get(topology),
+                file.state(),
+                "{topology:?} step {step}"
+            );
+        }
+    }
+}
+
+#[test]
+fn packed_rejects_short_buffers_and_wrong_inputs() {
+    let t = Topology::DEFAULT;
+    let bytes = vec![0u8; 2 * t.param_count()];
+    let q = QuantWeights {
+        hidden_shift: 0,
+        output_shift: 0,
+        bytes: &bytes,
+    };
+    let groups = PackedNet::groups(t);
+    // 30 rows of 40 and 16 rows of 32 weights.
+    assert_eq!(groups * PACK_LANES, 30 * 40 + 16 * 32);
+    let mut short = vec![[0i16; PACK_LANES]; groups - 1];
+    assert!(PackedNet::pack(t, q, &mut short).is_err());
+    let mut weights = vec![[0i16; PACK_LANES]; groups];
+    let packed = PackedNet::pack(t, q, &mut weights).unwrap();
+    let mut state = NetState::new();
+    assert!(
+        packed
+            .step(&weights[..groups - 1], &mut state, &[0; 8])
+            .is_err()
+    );
+    assert!(packed.step(&weights, &mut state, &[0; 7]).is_err());
+    assert!(state.set(t, &[0; 29], &[0; 16]).is_err());
+    assert_eq!(packed.step(&weights, &mut state, &[0; 8]).unwrap(), [0; 16]);
+}
