@@ -1,7 +1,7 @@
 //! Building model files on the host (the format itself is `myogrip_shared::model`).
 use anyhow::anyhow;
 use myogrip_shared::emg::FeatureParams;
-use myogrip_shared::model::{MAX_MODEL_BYTES, Model};
+use myogrip_shared::model::{MAX_MODEL_BYTES, Model, TimeBase};
 use myogrip_shared::network::{Topology, quantize};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -25,11 +25,23 @@ pub fn random_weights(topology: Topology, seed: u64) -> Vec<f32> {
 /// topology for `features.channels` and every other field at its default.
 pub fn encode_model(features: FeatureParams, weights: &[f32]) -> anyhow::Result<Vec<u8>> {
     let topology = Topology::for_channels(features.channels);
+    encode_model_in(features, topology, weights, TimeBase::Realtime)
+}
+
+/// [`encode_model`] for a model of `topology` trained in `time_base`.
+pub fn encode_model_in(
+    features: FeatureParams,
+    topology: Topology,
+    weights: &[f32],
+    time_base: TimeBase,
+) -> anyhow::Result<Vec<u8>> {
     let mut quantised = vec![0u8; 2 * weights.len()];
     let quant = quantize(&topology, weights, &mut quantised)
         .map_err(|e| anyhow!("quantising the weights: {e:?}"))?;
     let mut model = Model::with_defaults(features.channels, quant);
     model.features = features;
+    model.time_base = time_base;
+    model.topology = topology;
     let mut file = vec![0u8; MAX_MODEL_BYTES];
     let len = model
         .encode(&mut file)

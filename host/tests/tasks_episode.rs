@@ -110,6 +110,10 @@ fn each_step_feeds_features_and_previous_touch_to_the_fixed_network() {
     // Replay independently: a fresh network, inputs = features(t) ++ touch after t − 1.
     let mut replay = NetworkQ::new(controller.topology(), controller.quant_weights()).unwrap();
     let mut previous = trace.initial.touch;
+    // The firmware's target rate limit, 1000 °/s = 10° per 10 ms step, from the open
+    // posture (all 0); written out here rather than calling shared::limits.
+    let mut sent = [0i16; JOINT_COUNT];
+    let mut limited_steps = 0;
     let mut touched_steps = 0;
     let mut sum = 0.0;
     for (i, record) in trace.steps.iter().enumerate() {
@@ -119,11 +123,13 @@ fn each_step_feeds_features_and_previous_touch_to_the_fixed_network() {
         let mut inputs = emg.env2.features(i).to_vec();
         inputs.extend(previous.iter().map(|&t| if t { 16384 } else { 0 }));
         let outputs: [i16; JOINT_COUNT] = replay.step(&inputs).unwrap().try_into().unwrap();
-        assert_eq!(
-            record.targets_centideg,
-            targets_centideg(&outputs),
-            "step {step}"
-        );
+        let wanted = targets_centideg(&outputs);
+        for (s, w) in sent.iter_mut().zip(wanted) {
+            let moved = (i32::from(w) - i32::from(*s)).clamp(-1000, 1000);
+            limited_steps += usize::from(i32::from(w) - i32::from(*s) != moved);
+            *s += moved as i16;
+        }
+        assert_eq!(record.targets_centideg, sent, "step {step}");
         assert_eq!(world.targets[i], record.targets_centideg);
         assert_eq!(world.bases[i], base_height_m(Env::Two, step));
         assert_eq!(record.base_height_m, world.bases[i]);
@@ -138,6 +144,8 @@ fn each_step_feeds_features_and_previous_touch_to_the_fixed_network() {
     }
     // The touch path is exercised (some steps touch, some do not).
     assert!(touched_steps > 0 && touched_steps < 1200, "{touched_steps}");
+    // A random network jumps its targets: the limit is exercised, not idle.
+    assert!(limited_steps > 0, "the rate limit never acted");
     assert_eq!(episode.fitness, sum);
     assert!(episode.fitness.is_finite());
 

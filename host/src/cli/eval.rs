@@ -1,0 +1,154 @@
+//! `myogrip eval`: the SPEC §7 evaluation of a model file (see [`crate::evaluate`]).
+use std::path::PathBuf;
+
+use anyhow::{Context, bail};
+use clap::Args;
+use myogrip_shared::model::Model;
+
+use crate::cli::features::rate_to_mhz;
+use crate::emg_data::{Dataset, Participant};
+use crate::evaluate::{ObjectResult, heldout_inputs, pickups, summarise};
+use crate::sim::WorldConfig;
+use crate::sim::objects::{self, ObjectSet, ObjectSpec};
+use crate::tasks::{Controller, trace_csv};
+use crate::train::source::{DEFAULT_EMG_SEED, EmgSource};
+
+#[derive(Args, Debug)]
+pub struct EvalArgs {
+    /// The model file to evaluate.
+    #[arg(long)]
+    pub model: PathBuf,
+    /// Built-in synthetic participant A..F.
+    #[arg(long, conflicts_with_all = ["grasp", "open"])]
+    pub participant: Option<String>,
+    /// Real recordings while grasping (CSV of raw EMG).
+    #[arg(long, num_args = 1.., requires = "open")]
+    pub grasp: Vec<PathBuf>,
+    /// Real recordings while opening.
+    #[arg(long, num_args = 1.., requires = "grasp")]
+    pub open: Vec<PathBuf>,
+    /// Sampling rate of the recordings (Hz); must be the model's.
+    #[arg(long, default_value_t = 2667.683)]
+    pub rate: f64,
+    /// Electrodes to use (0-based column or header name), comma separated.
+    #[arg(long, value_delimiter = ',')]
+    pub channels: Option<Vec<String>>,
+    /// Seed of the synthetic participant's EMG.
+    #[arg(long, default_value_t = DEFAULT_EMG_SEED)]
+    pub emg_seed: u64,
+    /// The dataset the model was trained on; sequence 2 of the other one is played.
+    #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u8).range(1..=2))]
+    pub dataset: u8,
+    /// Object file (default: the built-in 24 objects).
+    #[arg(long)]
+    pub objects: Option<PathBuf>,
+    /// Objects to try (default: the training objects Cuboid0 and Sphere2).
+    #[arg(long, num_args = 1..)]
+    pub object: Vec<String>,
+    /// Every object of the object file.
+    #[arg(long, conflicts_with = "object")]
+    pub all_objects: bool,
+    /// Positions per object (0 = nominal, then jittered; see objects.toml).
+    #[arg(long, default_value_t = 1)]
+    pub positions: u32,
+    /// Write every episode's trace as `DIR/OBJECT-POSITION.csv` (tasks::trace_csv: exact
+    /// to the bit, the format the simulated CAN hand writes).
+    #[arg(long, value_name = "DIR")]
+    pub trace: Option<PathBuf>,
+    /// Print one JSON object instead of a table.
+    #[arg(long)]
+    pub json: bool,
+}
+
+pub fn run(args: &EvalArgs) -> anyhow::Result<()> {
+    if args.positions == 0 {
+        bail!("--positions 0: try at least one position");
+    }
+    let bytes =
+        std::fs::read(&args.model).with_context(|| format!("reading {}", args.model.display()))?;
+    let model = Model::decode(&bytes)
+        .map_err(|e| anyhow::anyhow!("{}: not a valid model file: {e}", args.model.display()))?;
+    let emg = match &args.participant {
+        Some(p) => EmgSource::synthetic(Participant::parse(p)?, args.emg_seed),
+        None if !args.grasp.is_empty() => EmgSource::Files {
+            grasp: args.grasp.clone(),
+            open: args.open.clone(),
+            rate_mhz: rate_to_mhz(args.rate)?,
+            channels: args.channels.clone(),
+        },
+        None => bail!("give --participant A..F or --grasp FILE… --open FILE…"),
+    };
+    let rec = emg.load()?;
+    let inputs = heldout_inputs(&model, &rec, Dataset::from_number(args.dataset)?)?;
+    let set = match &args.objects {
+        Some(path) => objects::load(path)?,
+        None => objects::builtin(),
+    };
+    let chosen = choose(&set, args)?;
+    let controller = Controller::from_model(&model);
+    let episodes = pickups(
+        &controller,
+        &inputs,
+        &WorldConfig::default(),
+        &chosen,
+        args.positions,
+    )?;
+    if let Some(dir) = &args.trace {
+        std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+        for e in &episodes {
+            let path = dir.join(format!("{}-{}.csv", e.object, e.position));
+            trace_csv::write_file(&path, &e.trace)?;
+        }
+    }
+    let results = summarise(&episodes);
+    if args.json {
+        // A struct, not `json!`, so the fields keep the documented order.
+        #[derive(serde::Serialize)]
+        struct Report<'a> {
+            objects: &'a [ObjectResult],
+        }
+        println!("{}", serde_json::to_string(&Report { objects: &results })?);
+    } else {
+        print_table(&results);
+    }
+    Ok(())
+}
+
+fn choose<'a>(set: &'a ObjectSet, args: &EvalArgs) -> anyhow::Result<Vec<&'a ObjectSpec>> {
+    if args.all_objects {
+        return Ok(set.iter().collect());
+    }
+    if args.object.is_empty() {
+        return Ok(set.training()?.to_vec());
+    }
+    args.object
+        .iter()
+        .map(|n| {
+            set.get(n).with_context(|| {
+                let names: Vec<&str> = set.iter().map(|o| o.name.as_str()).collect();
+                format!("no object {n}; the object file has {}", names.join(", "))
+            })
+        })
+        .collect()
+}
+
+fn print_table(results: &[ObjectResult]) {
+    println!(
+        "{:<10} {:>7} {:>9} {:>8} {:>13} {:>10}",
+        "object", "lifted", "released", "success", "max height m", "positions"
+    );
+    for r in results {
+        println!(
+            "{:<10} {:>7} {:>9} {:>8} {:>13.3} {:>6}/{:<3}",
+            r.name,
+            r.lifted,
+            r.released,
+            r.success,
+            r.max_height_m,
+            r.positions_succeeded,
+            r.positions_tried
+        );
+    }
+    let ok = results.iter().filter(|r| r.success).count();
+    println!("{ok} of {} objects picked up and released", results.len());
+}

@@ -1,0 +1,300 @@
+//! `myogrip train`: evolve a controller (see [`crate::train`]).
+use std::path::PathBuf;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::Duration;
+
+use anyhow::bail;
+use clap::{Args, ValueEnum};
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use myogrip_shared::model::TimeBase;
+
+use crate::cli::features::rate_to_mhz;
+use crate::cmaes::Variant;
+use crate::emg_data::Participant;
+use crate::train::{
+    Ending, LogRow, MODEL_FILE, Progress, Run, SUMMARY_FILE, Settings,
+    source::{DEFAULT_EMG_SEED, EmgSource},
+};
+
+#[derive(Args, Debug)]
+pub struct TrainArgs {
+    /// Built-in synthetic participant A..F (F has 2 channels).
+    #[arg(long, conflicts_with_all = ["grasp", "open"])]
+    pub participant: Option<String>,
+    /// Real recordings: CSV files of raw EMG while grasping (one measured block each).
+    #[arg(long, num_args = 1.., requires = "open")]
+    pub grasp: Vec<PathBuf>,
+    /// Real recordings while opening the hand.
+    #[arg(long, num_args = 1.., requires = "grasp")]
+    pub open: Vec<PathBuf>,
+    /// Sampling rate of the recordings (Hz).
+    #[arg(long, default_value_t = 2667.683)]
+    pub rate: f64,
+    /// Electrodes to use (0-based column or header name), comma separated.
+    #[arg(long, value_delimiter = ',')]
+    pub channels: Option<Vec<String>>,
+    /// Seed of the synthetic participant's EMG (the "recording"; not the training seed).
+    #[arg(long, default_value_t = DEFAULT_EMG_SEED)]
+    pub emg_seed: u64,
+    /// Training dataset; the other one is held out for choosing the agent.
+    #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u8).range(1..=2))]
+    pub dataset: u8,
+    /// EMG time base: realtime (what the firmware runs) or paper (one frame per step).
+    #[arg(long, value_enum, default_value_t = TimeBaseArg::Realtime)]
+    pub timebase: TimeBaseArg,
+    /// Generations (paper: 250, 300 for a 2-channel participant).
+    #[arg(long)]
+    pub generations: Option<u64>,
+    /// Population λ (paper: 50).
+    #[arg(long)]
+    pub population: Option<usize>,
+    /// Training seed (CMA-ES sampling).
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Worker threads (0 = one per core). Does not change the result.
+    #[arg(long, default_value_t = 0)]
+    pub threads: usize,
+    /// CMA-ES covariance model.
+    #[arg(long, value_enum, default_value_t = CmaArg::Sep)]
+    pub cma: CmaArg,
+    /// Initial step size σ0 (SPEC §6: 0.5).
+    #[arg(long)]
+    pub sigma0: Option<f64>,
+    /// Hidden neurons (SPEC §2: 30).
+    #[arg(long)]
+    pub hidden: Option<u8>,
+    /// Scale of the EMG-input weights in CMA-ES's coordinates (docs/training.md).
+    #[arg(long)]
+    pub emg_weight_scale: Option<f64>,
+    /// `quick`: a short run (a few minutes on 2 cores) that still lifts both objects.
+    #[arg(long, value_enum)]
+    pub preset: Option<Preset>,
+    /// Output directory (model.myogrip, log.csv, fitness.png, checkpoint.bin, summary.json).
+    #[arg(long, required_unless_present = "resume")]
+    pub out: Option<PathBuf>,
+    /// Continue the run in DIR from its checkpoint (its settings; --generations may raise
+    /// the total).
+    #[arg(long, value_name = "DIR", conflicts_with = "out")]
+    pub resume: Option<PathBuf>,
+    /// No progress bar (one line per generation instead).
+    #[arg(long)]
+    pub quiet: bool,
+}
+
+#[derive(Clone, Copy, Debug, ValueEnum)]
+pub enum TimeBaseArg {
+    Realtime,
+    Paper,
+}
+
+#[derive(Clone, Copy, Debug, ValueEnum)]
+pub enum CmaArg {
+    /// Separable (diagonal) CMA-ES: O(n) per sample.
+    Sep,
+    /// Full-covariance CMA-ES with Hansen's defaults.
+    Full,
+}
+
+#[derive(Clone, Copy, Debug, ValueEnum)]
+pub enum Preset {
+    Quick,
+}
+
+/// The quick preset (docs/training.md says how it was chosen): a smaller network whose
+/// EMG-input weights start 8× wider, λ 24, 80 generations.
+pub const QUICK_POPULATION: usize = 24;
+pub const QUICK_GENERATIONS: u64 = 80;
+pub const QUICK_HIDDEN: u8 = 8;
+pub const QUICK_EMG_WEIGHT_SCALE: f64 = 8.0;
+
+/// The run's settings from the arguments (paper defaults, then the preset, then flags).
+pub fn settings(args: &TrainArgs) -> anyhow::Result<Settings> {
+    let (emg, channels) = match &args.participant {
+        Some(p) => {
+            let p = Participant::parse(p)?;
+            (EmgSource::synthetic(p, args.emg_seed), p.channels())
+        }
+        None if !args.grasp.is_empty() => {
+            let emg = EmgSource::Files {
+                grasp: args.grasp.clone(),
+                open: args.open.clone(),
+                rate_mhz: rate_to_mhz(args.rate)?,
+                channels: args.channels.clone(),
+            };
+            let channels = emg.load()?.channels;
+            (emg, channels)
+        }
+        None => bail!("give --participant A..F or --grasp FILE… --open FILE…"),
+    };
+    let mut s = Settings::paper(emg, channels);
+    s.dataset = args.dataset;
+    s.time_base = match args.timebase {
+        TimeBaseArg::Realtime => TimeBase::Realtime,
+        TimeBaseArg::Paper => TimeBase::Paper,
+    };
+    s.seed = args.seed;
+    s.variant = match args.cma {
+        CmaArg::Sep => Variant::Separable,
+        CmaArg::Full => Variant::Full,
+    };
+    if let Some(Preset::Quick) = args.preset {
+        s.population = QUICK_POPULATION;
+        s.generations = QUICK_GENERATIONS;
+        s.hidden = QUICK_HIDDEN;
+        s.emg_weight_scale = QUICK_EMG_WEIGHT_SCALE;
+    }
+    if let Some(p) = args.population {
+        s.population = p;
+    }
+    if let Some(g) = args.generations {
+        s.generations = g;
+    }
+    if let Some(h) = args.hidden {
+        s.hidden = h;
+    }
+    if let Some(k) = args.emg_weight_scale {
+        s.emg_weight_scale = k;
+    }
+    if let Some(sigma) = args.sigma0 {
+        s.sigma0 = sigma;
+    }
+    if s.population < 2 {
+        bail!("--population {}: CMA-ES needs at least 2", s.population);
+    }
+    Ok(s)
+}
+
+pub fn run(args: &TrainArgs) -> anyhow::Result<()> {
+    let stop = Arc::new(AtomicBool::new(false));
+    {
+        let stop = stop.clone();
+        // First Ctrl-C: finish the generation in progress (its checkpoint) and stop.
+        // Second: exit now; the previous generation's checkpoint is intact (atomic writes).
+        ctrlc::set_handler(move || {
+            if stop.swap(true, Ordering::SeqCst) {
+                eprintln!("\ninterrupted again: exiting without waiting");
+                std::process::exit(130);
+            }
+            eprintln!("\ninterrupted: stopping after this generation (Ctrl-C again to quit now)");
+        })?;
+    }
+    let mut progress = Bar::new(args.quiet);
+    let (dir, ending) = if let Some(dir) = &args.resume {
+        let run = Run {
+            dir: dir.clone(),
+            threads: args.threads,
+            stop: stop.clone(),
+        };
+        (dir.clone(), run.resume(args.generations, &mut progress)?)
+    } else {
+        let dir = args
+            .out
+            .clone()
+            .expect("clap requires --out without --resume");
+        let settings = settings(args)?;
+        eprintln!(
+            "training on {}, dataset {} (held out: {}), {:?} time base, λ = {}, {} generations, \
+             seed {}, {:?} CMA-ES",
+            settings.emg.describe(),
+            settings.dataset,
+            3 - settings.dataset,
+            settings.time_base,
+            settings.population,
+            settings.generations,
+            settings.seed,
+            settings.variant
+        );
+        let run = Run {
+            dir: dir.clone(),
+            threads: args.threads,
+            stop: stop.clone(),
+        };
+        (dir.clone(), run.start(settings, &mut progress)?)
+    };
+    match ending {
+        Ending::Finished => {
+            eprintln!(
+                "wrote {} and {} in {}",
+                MODEL_FILE,
+                SUMMARY_FILE,
+                dir.display()
+            );
+            Ok(())
+        }
+        Ending::Interrupted => {
+            eprintln!(
+                "stopped; continue with: myogrip train --resume {}",
+                dir.display()
+            );
+            std::process::exit(130);
+        }
+    }
+}
+
+/// indicatif on a terminal, one line per generation otherwise.
+struct Bar {
+    bar: Option<ProgressBar>,
+    quiet: bool,
+}
+
+impl Bar {
+    fn new(quiet: bool) -> Bar {
+        Bar { bar: None, quiet }
+    }
+
+    fn line(row: &LogRow) -> String {
+        format!(
+            "best {:.1}  mean {:.1}  best ever {:.1}  σ {:.3}",
+            row.best, row.mean, row.best_ever, row.sigma
+        )
+    }
+}
+
+impl Progress for Bar {
+    fn start(&mut self, done: u64, total: u64) {
+        let target = ProgressDrawTarget::stderr();
+        if self.quiet || target.is_hidden() {
+            return;
+        }
+        let bar = ProgressBar::with_draw_target(Some(total), target);
+        bar.set_style(
+            ProgressStyle::with_template(
+                "gen {pos}/{len} [{bar:30}] {msg}  {elapsed_precise} ETA {eta_precise}",
+            )
+            .expect("a valid template")
+            .progress_chars("=> "),
+        );
+        bar.set_position(done);
+        bar.enable_steady_tick(Duration::from_millis(500));
+        self.bar = Some(bar);
+    }
+
+    fn generation(&mut self, row: &LogRow) {
+        match &self.bar {
+            Some(bar) => {
+                bar.set_position(row.generation);
+                bar.set_message(Self::line(row));
+            }
+            None => eprintln!(
+                "gen {} ({:.0} s): {}",
+                row.generation,
+                row.elapsed_s,
+                Self::line(row)
+            ),
+        }
+    }
+
+    fn message(&mut self, text: &str) {
+        match &self.bar {
+            Some(bar) => bar.println(text),
+            None => eprintln!("{text}"),
+        }
+    }
+
+    fn finish(&mut self) {
+        if let Some(bar) = self.bar.take() {
+            bar.finish();
+        }
+    }
+}

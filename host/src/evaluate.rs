@@ -1,0 +1,131 @@
+//! The evaluation of SPEC §7: a model's closed-loop pickup of each object, on the held-out
+//! dataset's sequence 2, at one or more object positions, judged by the success rule.
+//!
+//! Per object the result reports how many positions were tried and succeeded; `success`
+//! is "any position succeeded" (paper Table 4: an object counts as grasped if any of its
+//! positions succeeds), and `lifted`, `released`, `max_height_m` describe the first
+//! successful position, or, when none succeeded, the one that raised the object highest.
+use anyhow::{Context, anyhow};
+use myogrip_shared::model::Model;
+use rayon::prelude::*;
+use serde::Serialize;
+
+use crate::emg_data::{Dataset, EmgInputs, EmgRecording, Sequence};
+use crate::sim::objects::ObjectSpec;
+use crate::sim::{HandWorld, WorldConfig};
+use crate::tasks::{Controller, Env, Outcome, Trace, run_episode};
+
+/// One object's result (the `--json` schema of `myogrip eval`).
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct ObjectResult {
+    pub name: String,
+    pub lifted: bool,
+    pub released: bool,
+    pub success: bool,
+    pub max_height_m: f32,
+    pub positions_tried: u32,
+    pub positions_succeeded: u32,
+}
+
+/// One episode: the object, its position and what happened.
+#[derive(Clone, Debug)]
+pub struct Pickup {
+    pub object: String,
+    pub position: u32,
+    pub outcome: Outcome,
+    pub trace: Trace,
+}
+
+/// The held-out sequence-2 inputs of `model` on `rec`: trained on `dataset`, evaluated on
+/// the other one, with the model's own feature parameters, time base and control period.
+pub fn heldout_inputs(
+    model: &Model<'_>,
+    rec: &EmgRecording,
+    trained_on: Dataset,
+) -> anyhow::Result<EmgInputs> {
+    EmgInputs::build(
+        rec,
+        &model.features,
+        trained_on.other(),
+        Sequence::Two,
+        model.time_base,
+        model.control_period_us,
+    )
+    .context("the model's feature parameters do not fit the EMG recording")
+}
+
+/// One pickup episode of `controller` at `position` of `object`, recorded.
+pub fn pickup(
+    controller: &Controller,
+    emg: &EmgInputs,
+    cfg: &WorldConfig,
+    object: &ObjectSpec,
+    position: u32,
+) -> anyhow::Result<Pickup> {
+    let mut world = HandWorld::new(cfg, Some(object), position);
+    let mut network = controller
+        .network()
+        .map_err(|e| anyhow!("the model's network: {e:?}"))?;
+    let episode = run_episode(&mut world, &mut network, emg, Env::Two, true)?;
+    let trace = episode
+        .trace
+        .context("internal: a recorded episode has a trace")?;
+    Ok(Pickup {
+        object: object.name.clone(),
+        position,
+        outcome: trace.outcome(),
+        trace,
+    })
+}
+
+/// Every object at positions `0..positions`, in parallel; episodes in (object, position)
+/// order.
+pub fn pickups(
+    controller: &Controller,
+    emg: &EmgInputs,
+    cfg: &WorldConfig,
+    objects: &[&ObjectSpec],
+    positions: u32,
+) -> anyhow::Result<Vec<Pickup>> {
+    let jobs: Vec<(&ObjectSpec, u32)> = objects
+        .iter()
+        .flat_map(|o| (0..positions).map(move |p| (*o, p)))
+        .collect();
+    jobs.par_iter()
+        .map(|(o, p)| pickup(controller, emg, cfg, o, *p))
+        .collect()
+}
+
+/// Summarises the episodes of each object (in first-seen order).
+pub fn summarise(episodes: &[Pickup]) -> Vec<ObjectResult> {
+    let mut names: Vec<&str> = Vec::new();
+    for e in episodes {
+        if !names.contains(&e.object.as_str()) {
+            names.push(&e.object);
+        }
+    }
+    names
+        .into_iter()
+        .map(|name| {
+            let mine: Vec<&Pickup> = episodes.iter().filter(|e| e.object == name).collect();
+            let succeeded = mine.iter().filter(|e| e.outcome.success).count() as u32;
+            let shown = mine
+                .iter()
+                .find(|e| e.outcome.success)
+                .or_else(|| {
+                    mine.iter()
+                        .max_by(|a, b| a.outcome.max_height_m.total_cmp(&b.outcome.max_height_m))
+                })
+                .expect("every name comes from an episode");
+            ObjectResult {
+                name: name.to_string(),
+                lifted: shown.outcome.lifted,
+                released: shown.outcome.released,
+                success: succeeded > 0,
+                max_height_m: shown.outcome.max_height_m,
+                positions_tried: mine.len() as u32,
+                positions_succeeded: succeeded,
+            }
+        })
+        .collect()
+}

@@ -1,0 +1,331 @@
+//! `myogrip train`: CMA-ES over the fixed-point controller in the rapier hand (SPEC §6).
+//!
+//! A run is determined by its [`Settings`] (EMG source, dataset, time base, population,
+//! generations, seed, CMA variant, σ0): the same settings give the same model bytes with
+//! any thread count (see [`pool`]). Per generation the run appends a row to `log.csv`,
+//! redraws `fitness.png` and writes `checkpoint.bin` atomically, so Ctrl-C or a crash
+//! loses at most the generation in progress and `--resume DIR` continues bit for bit.
+//! At the end the agent is the individual of the final population with the best
+//! environment-2 fitness on the held-out dataset's sequence 2 (SPEC §6), written as
+//! `model.myogrip`, with `summary.json`.
+pub mod encoding;
+pub mod outputs;
+pub mod pool;
+pub mod source;
+pub mod state;
+
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::Instant;
+
+use anyhow::{Context, bail};
+use myogrip_shared::model::TimeBase;
+use myogrip_shared::network::{MAX_HIDDEN, Topology};
+use serde::{Deserialize, Serialize};
+
+use crate::cmaes::{CmaConfig, StopCriteria, Variant};
+use crate::emg_data::{Dataset, prepare};
+use crate::episode::world::CONTROL_STEP_S;
+use crate::models::encode_model_in;
+use crate::sim::WorldConfig;
+use crate::sim::objects;
+use crate::tasks::weights_f32;
+pub use outputs::{LogRow, Summary};
+pub use pool::FitnessPool;
+pub use source::EmgSource;
+pub use state::TrainState;
+
+/// SPEC §6: λ.
+pub const PAPER_POPULATION: usize = 50;
+/// SPEC §6: Ngen for a 3-channel participant.
+pub const PAPER_GENERATIONS: u64 = 250;
+/// SPEC §6: Ngen for a 2-channel participant (F).
+pub const PAPER_GENERATIONS_2CH: u64 = 300;
+/// SPEC §6 Decision: σ0.
+pub const PAPER_SIGMA0: f64 = 0.5;
+
+/// The file names a run writes into its directory.
+pub const MODEL_FILE: &str = "model.myogrip";
+pub const LOG_FILE: &str = "log.csv";
+pub const PLOT_FILE: &str = "fitness.png";
+pub const CHECKPOINT_FILE: &str = "checkpoint.bin";
+pub const SUMMARY_FILE: &str = "summary.json";
+
+/// Everything that determines a run's result (the thread count does not).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Settings {
+    pub emg: EmgSource,
+    /// The training dataset (1 or 2); the other one is held out.
+    pub dataset: u8,
+    pub time_base: TimeBase,
+    pub population: usize,
+    pub generations: u64,
+    pub seed: u64,
+    pub variant: Variant,
+    pub sigma0: f64,
+    /// Hidden neurons (SPEC §2: 30).
+    pub hidden: u8,
+    /// The scale of the EMG-input weights in CMA-ES's coordinates (1 = the paper's
+    /// isotropic start; see [`encoding`]).
+    pub emg_weight_scale: f64,
+}
+
+impl Settings {
+    /// The paper's defaults for `emg` (generations by channel count).
+    pub fn paper(emg: EmgSource, channels: u8) -> Settings {
+        Settings {
+            emg,
+            dataset: 1,
+            time_base: TimeBase::Realtime,
+            population: PAPER_POPULATION,
+            generations: if channels <= 2 {
+                PAPER_GENERATIONS_2CH
+            } else {
+                PAPER_GENERATIONS
+            },
+            seed: 1,
+            // sep-CMA: the full covariance's O(n²) sampling and O(n³) eigendecomposition
+            // at n = 1666 cost more than an episode batch (see the closing notes of the
+            // trainer issue); `--cma full` selects Hansen's full variant.
+            variant: Variant::Separable,
+            sigma0: PAPER_SIGMA0,
+            hidden: Topology::DEFAULT.hidden,
+            emg_weight_scale: 1.0,
+        }
+    }
+}
+
+/// How a run ended.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Ending {
+    /// All generations done (or CMA-ES's own stop criterion), model written.
+    Finished,
+    /// Ctrl-C: the checkpoint of the last whole generation is on disk, no model yet.
+    Interrupted,
+}
+
+/// The run's progress reporting (the CLI draws a bar; tests stay quiet).
+pub trait Progress {
+    fn start(&mut self, done: u64, total: u64);
+    fn generation(&mut self, row: &LogRow);
+    fn message(&mut self, text: &str);
+    fn finish(&mut self);
+}
+
+/// No output.
+pub struct Quiet;
+
+impl Progress for Quiet {
+    fn start(&mut self, _: u64, _: u64) {}
+    fn generation(&mut self, _: &LogRow) {}
+    fn message(&mut self, _: &str) {}
+    fn finish(&mut self) {}
+}
+
+/// A run in a directory.
+pub struct Run {
+    pub dir: PathBuf,
+    pub threads: usize,
+    /// Set by Ctrl-C: the run stops after the generation in progress.
+    pub stop: Arc<AtomicBool>,
+}
+
+impl Run {
+    /// Starts a new run in `dir` (created; refuses a directory that already holds a run).
+    pub fn start(&self, settings: Settings, progress: &mut dyn Progress) -> anyhow::Result<Ending> {
+        if self.dir.join(CHECKPOINT_FILE).exists() || self.dir.join(MODEL_FILE).exists() {
+            bail!(
+                "{} already holds a run; use --resume {0} to continue it or choose another --out",
+                self.dir.display()
+            );
+        }
+        std::fs::create_dir_all(&self.dir)
+            .with_context(|| format!("creating {}", self.dir.display()))?;
+        let prepared = Prepared::new(&settings, self.threads)?;
+        let state = TrainState::new(settings, prepared.pool.topology().param_count())?;
+        self.go(state, &prepared, progress)
+    }
+
+    /// Continues the run in `dir` from its checkpoint; `generations` raises the total.
+    pub fn resume(
+        &self,
+        generations: Option<u64>,
+        progress: &mut dyn Progress,
+    ) -> anyhow::Result<Ending> {
+        let mut state = TrainState::read(&self.dir.join(CHECKPOINT_FILE))?;
+        if let Some(g) = generations {
+            state.settings.generations = g;
+        }
+        outputs::truncate_log(&self.dir.join(LOG_FILE), state.rows.len())?;
+        let prepared = Prepared::new(&state.settings, self.threads)?;
+        self.go(state, &prepared, progress)
+    }
+
+    fn go(
+        &self,
+        mut state: TrainState,
+        prepared: &Prepared,
+        progress: &mut dyn Progress,
+    ) -> anyhow::Result<Ending> {
+        let settings = state.settings.clone();
+        for note in prepared.pool.emg().notes() {
+            progress.message(&note.to_string());
+        }
+        let mut cma = state.cma()?;
+        progress.start(cma.generation(), settings.generations);
+        let wall = Instant::now();
+        let elapsed_before = state.elapsed_s;
+        while cma.generation() < settings.generations && cma.stop().is_none() {
+            if self.stop.load(Ordering::SeqCst) {
+                progress.finish();
+                return Ok(Ending::Interrupted);
+            }
+            let ask = Instant::now();
+            let population = cma.ask().to_vec();
+            let ask_s = ask.elapsed().as_secs_f64();
+            let eval = Instant::now();
+            let scored = prepared.pool.training(&population)?;
+            let eval_s = eval.elapsed().as_secs_f64();
+            // CMA-ES minimises; the paper's fitness is maximised.
+            let losses: Vec<f64> = scored.iter().map(|s| -s.total).collect();
+            let tell = Instant::now();
+            cma.tell(&losses)?;
+            let cma_s = ask_s + tell.elapsed().as_secs_f64();
+            let row = LogRow::new(
+                cma.generation(),
+                cma.evaluations(),
+                &scored,
+                cma.sigma(),
+                state.rows.last().map(|r| r.best_ever),
+                eval_s,
+                cma_s,
+                elapsed_before + wall.elapsed().as_secs_f64(),
+            );
+            state.rows.push(row.clone());
+            state.elapsed_s = row.elapsed_s;
+            state.last_population = population;
+            state.store(&cma);
+            state.write(&self.dir.join(CHECKPOINT_FILE))?;
+            outputs::append_log(&self.dir.join(LOG_FILE), &row)?;
+            if let Err(e) = outputs::plot(&self.dir.join(PLOT_FILE), &state.rows) {
+                progress.message(&format!("fitness.png not drawn: {e:#}"));
+            }
+            progress.generation(&row);
+        }
+        progress.finish();
+        self.finish(&state, prepared, cma.stop().map(|r| format!("{r:?}")))?;
+        Ok(Ending::Finished)
+    }
+
+    /// Picks the agent on the held-out sequence 2 and writes the model and the summary.
+    fn finish(
+        &self,
+        state: &TrainState,
+        prepared: &Prepared,
+        stop_reason: Option<String>,
+    ) -> anyhow::Result<()> {
+        if state.last_population.is_empty() {
+            bail!("the run has no generation to choose an agent from");
+        }
+        let heldout = prepared.pool.heldout(&state.last_population)?;
+        // First best wins ties: deterministic.
+        let (index, &heldout_fitness) = heldout
+            .iter()
+            .enumerate()
+            .fold(None, |best: Option<(usize, &f64)>, (i, f)| match best {
+                Some((_, b)) if *b >= *f => best,
+                _ => Some((i, f)),
+            })
+            .context("empty population")?;
+        let weights = weights_f32(&prepared.encoding.decode(&state.last_population[index]));
+        let params = prepared.pool.emg().params;
+        let topology = prepared.pool.topology();
+        let bytes = encode_model_in(params, topology, &weights, state.settings.time_base)?;
+        write_atomic(&self.dir.join(MODEL_FILE), &bytes)?;
+        let threads = prepared.pool.threads();
+        let summary = Summary::new(state, index, heldout_fitness, &bytes, threads, stop_reason);
+        write_atomic(
+            &self.dir.join(SUMMARY_FILE),
+            serde_json::to_string_pretty(&summary)?.as_bytes(),
+        )?;
+        Ok(())
+    }
+}
+
+/// What a run builds once from its settings.
+struct Prepared {
+    pool: FitnessPool,
+    encoding: encoding::Encoding,
+}
+
+impl Prepared {
+    fn new(settings: &Settings, threads: usize) -> anyhow::Result<Prepared> {
+        let rec = settings.emg.load()?;
+        let base = source::base_params(&rec);
+        let dataset = Dataset::from_number(settings.dataset)?;
+        let emg = prepare(
+            &rec,
+            &base,
+            dataset,
+            settings.time_base,
+            control_period_us(),
+        )?;
+        let objects = objects::builtin();
+        let training = objects.training()?.map(Clone::clone);
+        let topology = Topology {
+            hidden: settings.hidden,
+            ..Topology::for_channels(rec.channels)
+        };
+        if !(1..=MAX_HIDDEN).contains(&usize::from(settings.hidden)) {
+            bail!(
+                "--hidden {}: the network takes 1..={MAX_HIDDEN}",
+                settings.hidden
+            );
+        }
+        let encoding = encoding::Encoding::new(topology, rec.channels, settings.emg_weight_scale)?;
+        let pool = FitnessPool::new(
+            topology,
+            encoding.clone(),
+            emg,
+            &WorldConfig::default(),
+            &training,
+            threads,
+        )?;
+        Ok(Prepared { pool, encoding })
+    }
+}
+
+/// SPEC §4: the control step in µs (the period a model stores).
+pub fn control_period_us() -> u32 {
+    (f64::from(CONTROL_STEP_S) * 1e6).round() as u32
+}
+
+/// The CMA-ES configuration of `settings`. Stop criteria are off except numerical
+/// failure: a run lasts its generations.
+pub fn cma_config(settings: &Settings) -> CmaConfig {
+    CmaConfig {
+        variant: settings.variant,
+        lambda: Some(settings.population),
+        sigma0: settings.sigma0,
+        seed: settings.seed,
+        active: true,
+        eigen_gap: None,
+        stop: StopCriteria {
+            target_fitness: None,
+            max_evaluations: None,
+            tol_fun: None,
+            tol_x: None,
+            max_condition: None,
+        },
+    }
+}
+
+/// Writes `path` through a temporary file and a rename, so a reader (or a crash) never
+/// sees half a file.
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> anyhow::Result<()> {
+    let tmp = path.with_extension("tmp");
+    std::fs::write(&tmp, bytes).with_context(|| format!("writing {}", tmp.display()))?;
+    std::fs::rename(&tmp, path).with_context(|| format!("renaming to {}", path.display()))?;
+    Ok(())
+}

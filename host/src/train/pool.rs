@@ -1,0 +1,165 @@
+//! The fitness of individuals on every core: each worker thread owns its own set of
+//! simulated worlds (environment 1 and one environment-2 world per training object),
+//! built once and reset before every episode, so a generation rebuilds nothing.
+//!
+//! Determinism: an individual's fitness depends only on its weights and on worlds in the
+//! state `HandWorld::new` built (`reset` restores the same bits), so any thread may
+//! evaluate any individual and the results are the same for every thread count.
+use std::sync::Mutex;
+
+use anyhow::anyhow;
+use myogrip_shared::network::Topology;
+
+use super::encoding::Encoding;
+use crate::cmaes::ParallelEvaluator;
+use crate::emg_data::{EmgInputs, PreparedEmg};
+use crate::sim::objects::ObjectSpec;
+use crate::sim::{HandWorld, WorldConfig};
+use crate::tasks::{Controller, Env, individual_fitness, run_episode};
+
+/// One worker's worlds.
+struct Worlds {
+    env1: HandWorld,
+    env2: Vec<HandWorld>,
+}
+
+impl Worlds {
+    fn new(cfg: &WorldConfig, objects: &[ObjectSpec]) -> Worlds {
+        Worlds {
+            env1: HandWorld::new(cfg, None, 0),
+            env2: objects
+                .iter()
+                .map(|o| HandWorld::new(cfg, Some(o), 0))
+                .collect(),
+        }
+    }
+}
+
+/// The fitness of one individual, split as the log reports it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Scored {
+    /// Σ f1 + Σ over objects Σ f2 (SPEC §5), higher is better.
+    pub total: f64,
+    pub env1: f64,
+    pub env2: Vec<f64>,
+}
+
+/// Evaluates individuals of one topology on a fixed thread pool.
+pub struct FitnessPool {
+    topology: Topology,
+    encoding: Encoding,
+    emg: PreparedEmg,
+    workers: ParallelEvaluator,
+    /// One per pool thread (indexed by rayon's thread index), plus one for a caller
+    /// outside the pool.
+    worlds: Vec<Mutex<Worlds>>,
+}
+
+impl FitnessPool {
+    /// `threads == 0`: one per core.
+    pub fn new(
+        topology: Topology,
+        encoding: Encoding,
+        emg: PreparedEmg,
+        cfg: &WorldConfig,
+        objects: &[ObjectSpec],
+        threads: usize,
+    ) -> anyhow::Result<FitnessPool> {
+        let workers = ParallelEvaluator::new(threads)?;
+        let worlds = (0..=workers.threads())
+            .map(|_| Mutex::new(Worlds::new(cfg, objects)))
+            .collect();
+        Ok(FitnessPool {
+            topology,
+            encoding,
+            emg,
+            workers,
+            worlds,
+        })
+    }
+
+    pub fn threads(&self) -> usize {
+        self.workers.threads()
+    }
+
+    pub fn topology(&self) -> Topology {
+        self.topology
+    }
+
+    pub fn emg(&self) -> &PreparedEmg {
+        &self.emg
+    }
+
+    /// The training fitness of every individual, in population order.
+    pub fn training(&self, population: &[Vec<f64>]) -> anyhow::Result<Vec<Scored>> {
+        self.map(population, |w, x| {
+            let controller = self.controller(x)?;
+            let f = individual_fitness(
+                &controller,
+                &self.emg.env1,
+                &self.emg.env2,
+                &mut w.env1,
+                &mut w.env2,
+            )?;
+            Ok(Scored {
+                total: f.total,
+                env1: f.env1,
+                env2: f.env2,
+            })
+        })
+    }
+
+    /// Σ over the training objects of the environment-2 fitness on the held-out dataset's
+    /// sequence 2: how the final agent is chosen (SPEC §6).
+    pub fn heldout(&self, population: &[Vec<f64>]) -> anyhow::Result<Vec<f64>> {
+        self.map(population, |w, x| {
+            let controller = self.controller(x)?;
+            env2_total(&controller, &self.emg.heldout_env2, &mut w.env2)
+        })
+    }
+
+    /// The shipped controller of CMA-ES's point `x`.
+    fn controller(&self, x: &[f64]) -> anyhow::Result<Controller> {
+        Controller::from_weights(self.topology, &self.encoding.decode(x))
+            .map_err(|e| anyhow!("quantising an individual: {e:?}"))
+    }
+
+    fn map<R: Send>(
+        &self,
+        population: &[Vec<f64>],
+        f: impl Fn(&mut Worlds, &[f64]) -> anyhow::Result<R> + Sync + Send,
+    ) -> anyhow::Result<Vec<R>> {
+        let outside = self.worlds.len() - 1;
+        self.workers
+            .map(population, |_, x| {
+                let slot = rayon::current_thread_index()
+                    .unwrap_or(outside)
+                    .min(outside);
+                // A poisoned lock means another evaluation panicked; its worlds are reset
+                // before every episode, so they are still usable.
+                let mut worlds = self.worlds[slot]
+                    .lock()
+                    .unwrap_or_else(|poison| poison.into_inner());
+                f(&mut worlds, x)
+            })
+            .into_iter()
+            .collect()
+    }
+}
+
+/// Σ over `worlds` of one environment-2 episode each on `emg`, every world reset first.
+fn env2_total(
+    controller: &Controller,
+    emg: &EmgInputs,
+    worlds: &mut [HandWorld],
+) -> anyhow::Result<f64> {
+    let mut network = controller
+        .network()
+        .map_err(|e| anyhow!("the network: {e:?}"))?;
+    let mut total = 0.0;
+    for world in worlds {
+        world.reset();
+        total += run_episode(world, &mut network, emg, Env::Two, false)?.fitness;
+    }
+    Ok(total)
+}

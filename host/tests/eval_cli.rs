@@ -1,0 +1,109 @@
+//! `myogrip eval` end to end on a model file: the documented JSON, a failed grasp is a
+//! result (exit 0), and bad input is an error that names it.
+use std::process::Command;
+
+const BIN: &str = env!("CARGO_BIN_EXE_myogrip");
+
+fn tmp(name: &str) -> std::path::PathBuf {
+    std::env::temp_dir().join(format!("myogrip-eval-{name}-{}", std::process::id()))
+}
+
+#[test]
+fn eval_prints_one_json_object_per_documented_schema() {
+    let model = tmp("random.myogrip");
+    let _ = std::fs::remove_file(&model);
+    let init = Command::new(BIN)
+        .args(["model", "init", "--seed", "3", "--out"])
+        .arg(&model)
+        .output()
+        .unwrap();
+    assert!(
+        init.status.success(),
+        "{}",
+        String::from_utf8_lossy(&init.stderr)
+    );
+    let out = Command::new(BIN)
+        .args([
+            "eval",
+            "--participant",
+            "A",
+            "--json",
+            "--object",
+            "Cuboid0",
+            "--model",
+        ])
+        .arg(&model)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = String::from_utf8(out.stdout).unwrap();
+    assert!(
+        text.starts_with(r#"{"objects":[{"name":"Cuboid0","lifted":"#),
+        "{text}"
+    );
+    let v: serde_json::Value = serde_json::from_str(&text).unwrap();
+    let o = &v["objects"][0];
+    assert_eq!(o["positions_tried"], 1);
+    // success ⇔ lifted ∧ released, and a success is counted.
+    let (l, r, s) = (
+        o["lifted"].as_bool().unwrap(),
+        o["released"].as_bool().unwrap(),
+        o["success"].as_bool().unwrap(),
+    );
+    assert_eq!(s, l && r);
+    assert_eq!(o["positions_succeeded"].as_u64().unwrap(), u64::from(s));
+    assert!(o["max_height_m"].as_f64().unwrap() > 0.0);
+    let _ = std::fs::remove_file(&model);
+}
+
+#[test]
+fn eval_names_a_corrupt_model_and_an_unknown_object() {
+    let model = tmp("corrupt.myogrip");
+    std::fs::write(&model, b"MYOG not really").unwrap();
+    let out = Command::new(BIN)
+        .args(["eval", "--participant", "A", "--model"])
+        .arg(&model)
+        .output()
+        .unwrap();
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("corrupt.myogrip") && err.contains("not a valid model file"),
+        "{err}"
+    );
+
+    let good = tmp("good.myogrip");
+    let _ = std::fs::remove_file(&good);
+    assert!(
+        Command::new(BIN)
+            .args(["model", "init", "--seed", "1", "--out"])
+            .arg(&good)
+            .status()
+            .unwrap()
+            .success()
+    );
+    let out = Command::new(BIN)
+        .args([
+            "eval",
+            "--participant",
+            "A",
+            "--object",
+            "Teapot",
+            "--model",
+        ])
+        .arg(&good)
+        .output()
+        .unwrap();
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("no object Teapot") && err.contains("Cuboid0"),
+        "{err}"
+    );
+    let _ = std::fs::remove_file(&model);
+    let _ = std::fs::remove_file(&good);
+}

@@ -1,0 +1,134 @@
+//! `myogrip train` as a library: same seed → same model bytes for any thread count, a
+//! resumed run equals an uninterrupted one, and bad checkpoints are refused by name.
+use std::path::Path;
+use std::sync::Arc;
+use std::sync::atomic::AtomicBool;
+
+use myogrip_host::emg_data::Participant;
+use myogrip_host::train::{
+    CHECKPOINT_FILE, Ending, LOG_FILE, MODEL_FILE, PLOT_FILE, Quiet, Run, SUMMARY_FILE, Settings,
+    TrainState, source::EmgSource,
+};
+
+fn tiny(generations: u64) -> Settings {
+    let mut s = Settings::paper(EmgSource::synthetic(Participant::A, 1), 3);
+    s.population = 4;
+    s.generations = generations;
+    s.seed = 7;
+    s
+}
+
+fn train(dir: &Path, settings: Settings, threads: usize) -> Ending {
+    let run = Run {
+        dir: dir.to_path_buf(),
+        threads,
+        stop: Arc::new(AtomicBool::new(false)),
+    };
+    run.start(settings, &mut Quiet).expect("the run succeeds")
+}
+
+fn tmp(name: &str) -> std::path::PathBuf {
+    let dir = std::env::temp_dir().join(format!("myogrip-train-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    dir
+}
+
+#[test]
+fn same_seed_same_model_bytes_with_one_or_two_threads() {
+    let (a, b) = (tmp("t1"), tmp("t2"));
+    assert_eq!(train(&a, tiny(2), 1), Ending::Finished);
+    assert_eq!(train(&b, tiny(2), 2), Ending::Finished);
+    let model_a = std::fs::read(a.join(MODEL_FILE)).unwrap();
+    let model_b = std::fs::read(b.join(MODEL_FILE)).unwrap();
+    assert_eq!(model_a, model_b);
+    // The fitness of every generation too, not only the chosen agent.
+    let rows = |d: &Path| TrainState::read(&d.join(CHECKPOINT_FILE)).unwrap().rows;
+    let (ra, rb) = (rows(&a), rows(&b));
+    assert_eq!(ra.len(), 2);
+    for (x, y) in ra.iter().zip(&rb) {
+        assert_eq!(x.best.to_bits(), y.best.to_bits());
+        assert_eq!(x.mean.to_bits(), y.mean.to_bits());
+    }
+    for f in [LOG_FILE, PLOT_FILE, SUMMARY_FILE] {
+        assert!(a.join(f).exists(), "{f} written");
+    }
+    let summary: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(a.join(SUMMARY_FILE)).unwrap()).unwrap();
+    assert_eq!(summary["threads"], 1);
+    assert_eq!(summary["evaluations"], 8);
+    // A different seed is a different run.
+    let c = tmp("t3");
+    let mut other = tiny(2);
+    other.seed = 8;
+    train(&c, other, 2);
+    assert_ne!(std::fs::read(c.join(MODEL_FILE)).unwrap(), model_a);
+    for d in [a, b, c] {
+        let _ = std::fs::remove_dir_all(d);
+    }
+}
+
+#[test]
+fn a_resumed_run_continues_bit_for_bit_and_the_log_has_one_row_per_generation() {
+    let (whole, split) = (tmp("whole"), tmp("split"));
+    train(&whole, tiny(3), 2);
+    train(&split, tiny(2), 2);
+    // A stop request before the next generation interrupts without a model…
+    let stopped = Run {
+        dir: split.clone(),
+        threads: 2,
+        stop: Arc::new(AtomicBool::new(true)),
+    };
+    assert_eq!(
+        stopped.resume(Some(3), &mut Quiet).unwrap(),
+        Ending::Interrupted
+    );
+    // …and resuming for real finishes the third generation.
+    let run = Run {
+        dir: split.clone(),
+        threads: 1,
+        stop: Arc::new(AtomicBool::new(false)),
+    };
+    assert_eq!(run.resume(Some(3), &mut Quiet).unwrap(), Ending::Finished);
+    assert_eq!(
+        std::fs::read(whole.join(MODEL_FILE)).unwrap(),
+        std::fs::read(split.join(MODEL_FILE)).unwrap()
+    );
+    let log = std::fs::read_to_string(split.join(LOG_FILE)).unwrap();
+    let gens: Vec<&str> = log
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').next().unwrap())
+        .collect();
+    assert_eq!(gens, ["1", "2", "3"]);
+    let _ = std::fs::remove_dir_all(whole);
+    let _ = std::fs::remove_dir_all(split);
+}
+
+#[test]
+fn a_directory_with_a_run_is_not_overwritten_and_bad_checkpoints_are_named() {
+    let dir = tmp("guard");
+    train(&dir, tiny(1), 2);
+    let model = std::fs::read(dir.join(MODEL_FILE)).unwrap();
+    let again = Run {
+        dir: dir.clone(),
+        threads: 2,
+        stop: Arc::new(AtomicBool::new(false)),
+    };
+    let err = again.start(tiny(1), &mut Quiet).unwrap_err().to_string();
+    assert!(err.contains("already holds a run"), "{err}");
+    assert_eq!(std::fs::read(dir.join(MODEL_FILE)).unwrap(), model);
+
+    let cp = dir.join(CHECKPOINT_FILE);
+    let mut bytes = std::fs::read(&cp).unwrap();
+    bytes.truncate(bytes.len() / 2);
+    std::fs::write(&cp, &bytes).unwrap();
+    let err = format!("{:#}", TrainState::read(&cp).unwrap_err());
+    assert!(
+        err.contains("checkpoint.bin") && err.contains("corrupt"),
+        "{err}"
+    );
+    std::fs::write(&cp, b"not a checkpoint").unwrap();
+    let err = format!("{:#}", TrainState::read(&cp).unwrap_err());
+    assert!(err.contains("not a myogrip training checkpoint"), "{err}");
+    let _ = std::fs::remove_dir_all(dir);
+}
