@@ -2,7 +2,7 @@
 //! Cortex-M4F, with injected faults — lost, duplicated, reordered and corrupt segments,
 //! refused images, a flasher abort, a power cut at every flash operation and at frames of
 //! the transfer — plus boot without a model. The flasher is the protocol's go-back-N
-//! sender (docs/protocol.md), written here without alloc.
+//! sender (docs/protocol.md): `shared`'s sans-IO `Sender`, without alloc.
 #![no_std]
 #![no_main]
 
@@ -14,8 +14,8 @@ use myogrip_firmware::{ensure, ensure_eq, ensure_ok};
 use myogrip_shared::model::{Model, ModelError, TimeBase};
 use myogrip_shared::network::{QuantWeights, Topology};
 use myogrip_shared::protocol::{
-    AbortReason, AckStatus, FaultReason, Message, ModelSlot, NodeState, TransferAbort,
-    TransferBegin, TransferData, TransferEnd, decode, image_crc32, segment, segment_count,
+    ACK_TIMEOUT_MS, AbortReason, FaultReason, Message, ModelSlot, NodeState, SendOutcome, Sender,
+    TransferAbort, TransferData, decode, image_crc32,
 };
 
 const VECTOR_MODEL: &[u8] = include_bytes!("../../../shared/vectors/model.myogrip");
@@ -169,8 +169,9 @@ enum Transfer {
     Stopped,
 }
 
-/// The flasher's side (docs/protocol.md), go-back-N; `fault(seq, attempt)` picks each
-/// segment's fate; after `frame_budget` frames it goes silent (the power cut).
+/// The flasher: `shared`'s go-back-N [`Sender`] (the one `myogrip flash` uses) driven
+/// against the device; `fault(seq, attempt)` picks each segment's fate; after
+/// `frame_budget` frames it goes silent (the power cut).
 struct Flasher<'a> {
     image: &'a [u8],
     frame_budget: usize,
@@ -197,22 +198,54 @@ impl<'a> Flasher<'a> {
         dev.bus_mut().push_message(&msg)
     }
 
-    /// Polls the device a few times; returns its last transfer reply.
-    fn exchange(&mut self, dev: &mut QemuController, now: &mut u64) -> Option<Message> {
-        let mut last = None;
+    /// Polls the device a few times and hands its transfer replies to `sender` in order;
+    /// returns how many there were.
+    fn exchange(&mut self, dev: &mut QemuController, now: &mut u64, sender: &mut Sender) -> usize {
+        let mut replies = 0;
         for _ in 0..4 {
             *now += 1_000;
             dev.poll(*now);
             while let Some(frame) = dev.bus_mut().pop_sent() {
-                match decode(&frame) {
-                    Ok(m @ (Message::TransferAck(_) | Message::TransferAbortFromController(_))) => {
-                        last = Some(m)
-                    }
-                    _ => {}
+                if let Ok(m @ (Message::TransferAck(_) | Message::TransferAbortFromController(_))) =
+                    decode(&frame)
+                {
+                    replies += 1;
+                    sender.on_message(&m);
                 }
             }
         }
-        last
+        replies
+    }
+
+    /// One data segment through the fault injector; false when the budget ran out.
+    fn send_segment(
+        &mut self,
+        dev: &mut QemuController,
+        mut seg: TransferData,
+        action: Seg,
+        held: &mut Option<TransferData>,
+    ) -> bool {
+        let ok = match action {
+            Seg::Send => self.send(dev, Message::TransferData(seg)),
+            Seg::Drop => true,
+            Seg::Duplicate => {
+                self.send(dev, Message::TransferData(seg))
+                    && self.send(dev, Message::TransferData(seg))
+            }
+            Seg::Corrupt => {
+                seg.bytes[0] ^= 0x5A;
+                self.send(dev, Message::TransferData(seg))
+            }
+            Seg::Swap => {
+                *held = Some(seg);
+                return true;
+            }
+        };
+        // A held-back segment follows the next one.
+        match held.take() {
+            Some(h) => ok && self.send(dev, Message::TransferData(h)),
+            None => ok,
+        }
     }
 
     fn run(
@@ -221,88 +254,43 @@ impl<'a> Flasher<'a> {
         now: &mut u64,
         mut fault: impl FnMut(u16, u32) -> Seg,
     ) -> Transfer {
-        let size = self.image.len() as u32;
-        let count = segment_count(size);
-        let crc = image_crc32(self.image);
-        let mut attempts = [0u8; MAX_SEGMENTS];
-        if !self.send(
-            dev,
-            Message::TransferBegin(TransferBegin { size, crc32: crc }),
-        ) {
+        let Ok(mut sender) = Sender::new(self.image) else {
             return Transfer::Stopped;
-        }
-        let (mut next, mut window) = match self.exchange(dev, now) {
-            Some(Message::TransferAck(a)) if a.status == AckStatus::Ready => {
-                (u32::from(a.next_seq), u32::from(a.window))
-            }
-            Some(Message::TransferAbortFromController(a)) => return Transfer::Aborted(a),
-            _ => return Transfer::Stopped,
         };
-        let mut retries = 0;
-        for _ in 0..2_000 {
-            if self.abort_at.is_some_and(|at| next >= at) {
-                let abort = TransferAbort {
-                    reason: AbortReason::Cancelled,
-                    detail: 0xFF,
-                    next_seq: next as u16,
-                    value: 0,
-                };
-                self.send(dev, Message::TransferAbortFromFlasher(abort));
-                self.exchange(dev, now);
-                return Transfer::Aborted(abort);
+        let mut attempts = [0u8; MAX_SEGMENTS];
+        let mut held: Option<TransferData> = None;
+        let mut cancel: Option<TransferAbort> = None;
+        for _ in 0..4_000 {
+            if cancel.is_none()
+                && self
+                    .abort_at
+                    .is_some_and(|at| sender.progress().acked_segments >= at)
+            {
+                sender.cancel();
             }
-            if next >= count {
-                if !self.send(dev, Message::TransferEnd(TransferEnd { size, crc32: crc })) {
-                    return Transfer::Stopped;
-                }
-                match self.exchange(dev, now) {
-                    Some(Message::TransferAck(a)) if a.status == AckStatus::Complete => {
-                        return Transfer::Complete { crc: a.crc32 };
+            while let Some(msg) = sender.poll() {
+                let ok = match msg {
+                    Message::TransferData(seg) => {
+                        let s = usize::from(seg.seq);
+                        let attempt = attempts.get(s).copied().unwrap_or(u8::MAX);
+                        if let Some(a) = attempts.get_mut(s) {
+                            *a = a.saturating_add(1);
+                        }
+                        let action = fault(seg.seq, u32::from(attempt));
+                        self.send_segment(dev, seg, action, &mut held)
                     }
-                    Some(Message::TransferAck(a)) => {
-                        next = u32::from(a.next_seq);
-                        window = u32::from(a.window);
-                        continue;
-                    }
-                    Some(Message::TransferAbortFromController(a)) => return Transfer::Aborted(a),
-                    _ => return Transfer::Stopped,
-                }
-            }
-            let end = (next + window.max(1)).min(count);
-            let mut held: Option<TransferData> = None;
-            for s in next..end {
-                let seq = s as u16;
-                let Some(mut seg) = segment(self.image, seq) else {
-                    return Transfer::Stopped;
-                };
-                let attempt = attempts.get(s as usize).copied().unwrap_or(u8::MAX);
-                if let Some(a) = attempts.get_mut(s as usize) {
-                    *a = a.saturating_add(1);
-                }
-                let action = fault(seq, u32::from(attempt));
-                let ok = match action {
-                    Seg::Send => self.send(dev, Message::TransferData(seg)),
-                    Seg::Drop => true,
-                    Seg::Duplicate => {
-                        self.send(dev, Message::TransferData(seg))
-                            && self.send(dev, Message::TransferData(seg))
-                    }
-                    Seg::Corrupt => {
-                        seg.bytes[0] ^= 0x5A;
-                        self.send(dev, Message::TransferData(seg))
-                    }
-                    Seg::Swap => {
-                        held = Some(seg);
-                        true
+                    other => {
+                        if let Message::TransferAbortFromFlasher(a) = other {
+                            cancel = Some(a);
+                        }
+                        let flushed = match held.take() {
+                            Some(h) => self.send(dev, Message::TransferData(h)),
+                            None => true,
+                        };
+                        flushed && self.send(dev, other)
                     }
                 };
                 if !ok {
-                    return Transfer::Stopped;
-                }
-                if action != Seg::Swap
-                    && let Some(h) = held.take()
-                    && !self.send(dev, Message::TransferData(h))
-                {
                     return Transfer::Stopped;
                 }
             }
@@ -311,21 +299,20 @@ impl<'a> Flasher<'a> {
             {
                 return Transfer::Stopped;
             }
-            match self.exchange(dev, now) {
-                Some(Message::TransferAck(a)) => {
-                    retries = 0;
-                    next = u32::from(a.next_seq);
-                    window = u32::from(a.window);
+            match sender.outcome() {
+                Some(SendOutcome::Complete { crc }) => return Transfer::Complete { crc },
+                Some(SendOutcome::Aborted(a)) => return Transfer::Aborted(a),
+                Some(SendOutcome::Cancelled) => {
+                    self.exchange(dev, now, &mut sender);
+                    return cancel.map_or(Transfer::Stopped, Transfer::Aborted);
                 }
-                Some(Message::TransferAbortFromController(a)) => return Transfer::Aborted(a),
-                _ => {
-                    // No ack: the flasher's ack timeout, then the window again.
-                    retries += 1;
-                    if retries > 5 {
-                        return Transfer::Stopped;
-                    }
-                    *now += 500_000;
-                }
+                Some(SendOutcome::TimedOut) => return Transfer::Stopped,
+                None => {}
+            }
+            if self.exchange(dev, now, &mut sender) == 0 {
+                // No ack: the flasher's ack timeout, then the unacknowledged part again.
+                *now += u64::from(ACK_TIMEOUT_MS) * 1000;
+                sender.on_timeout();
             }
         }
         Transfer::Stopped

@@ -11,8 +11,8 @@ use myogrip_shared::joints::JOINT_COUNT;
 use myogrip_shared::model::{Model, TimeBase};
 use myogrip_shared::network::{QuantWeights, Topology};
 use myogrip_shared::protocol::{
-    AckStatus, HandHeartbeat, JointAngles, Message, NodeState, PROTOCOL_VERSION, RawFrame, Touch,
-    TouchMask, TransferAbort, TransferBegin, TransferEnd, decode, image_crc32, segment,
+    ACK_TIMEOUT_MS, HandHeartbeat, JointAngles, Message, NodeState, PROTOCOL_VERSION, RawFrame,
+    SendOutcome, Sender, Touch, TouchMask, TransferAbort, TransferData, decode, image_crc32,
     segment_count,
 };
 
@@ -302,8 +302,9 @@ pub enum Outcome {
     Stopped,
 }
 
-/// The flasher's side of the transfer (docs/protocol.md), go-back-N, with `fault(seq,
-/// attempt)` deciding each segment's fate and at most `frame_budget` frames sent.
+/// The flasher: `shared`'s go-back-N [`Sender`] (the one `myogrip flash` uses) driven
+/// against the simulated device, with `fault(seq, attempt)` deciding each data segment's
+/// fate and at most `frame_budget` frames sent (then the power is cut: [`Outcome::Stopped`]).
 pub struct Flasher<'a> {
     pub image: &'a [u8],
     pub announced_crc: u32,
@@ -333,7 +334,7 @@ impl<'a> Flasher<'a> {
         true
     }
 
-    /// Polls until the device's queue is drained; returns the transfer replies.
+    /// Polls the device a few times; returns its transfer replies in order.
     fn exchange(&mut self, dev: &mut Device, now: &mut u64) -> Vec<Message> {
         let mut replies = Vec::new();
         for _ in 0..4 {
@@ -352,78 +353,66 @@ impl<'a> Flasher<'a> {
         replies
     }
 
+    /// One data segment through the fault injector; false when the budget ran out.
+    fn send_segment(
+        &mut self,
+        dev: &mut Device,
+        mut seg: TransferData,
+        action: Seg,
+        held: &mut Option<TransferData>,
+    ) -> bool {
+        let ok = match action {
+            Seg::Send => self.send(dev, Message::TransferData(seg)),
+            Seg::Drop => true,
+            Seg::Duplicate => {
+                self.send(dev, Message::TransferData(seg))
+                    && self.send(dev, Message::TransferData(seg))
+            }
+            Seg::Corrupt => {
+                seg.bytes[0] ^= 0x5A;
+                self.send(dev, Message::TransferData(seg))
+            }
+            Seg::Swap => {
+                *held = Some(seg);
+                return true;
+            }
+        };
+        // A held-back segment follows the next one.
+        match held.take() {
+            Some(h) => ok && self.send(dev, Message::TransferData(h)),
+            None => ok,
+        }
+    }
+
     pub fn run(
         &mut self,
         dev: &mut Device,
         now: &mut u64,
         mut fault: impl FnMut(u16, u32) -> Seg,
     ) -> Outcome {
-        let size = self.image.len() as u32;
-        let count = segment_count(size);
-        let crc = self.announced_crc;
-        let mut attempts = vec![0u32; count as usize];
-        if !self.send(
-            dev,
-            Message::TransferBegin(TransferBegin { size, crc32: crc }),
-        ) {
+        let Ok(mut sender) = Sender::with_crc(self.image, self.announced_crc) else {
             return Outcome::Stopped;
-        }
-        let (mut next, mut window) = match self.exchange(dev, now).last() {
-            Some(Message::TransferAck(a)) if a.status == AckStatus::Ready => {
-                (u32::from(a.next_seq), u32::from(a.window))
-            }
-            Some(Message::TransferAbortFromController(a)) => return Outcome::Aborted(*a),
-            _ => return Outcome::Stopped,
         };
-        let mut retries = 0;
-        for _ in 0..10_000 {
-            if next >= count {
-                if !self.send(dev, Message::TransferEnd(TransferEnd { size, crc32: crc })) {
-                    return Outcome::Stopped;
-                }
-                match self.exchange(dev, now).last() {
-                    Some(Message::TransferAck(a)) if a.status == AckStatus::Complete => {
-                        return Outcome::Complete { crc: a.crc32 };
+        let mut attempts = vec![0u32; segment_count(self.image.len() as u32) as usize];
+        let mut held = None;
+        for _ in 0..100_000 {
+            while let Some(msg) = sender.poll() {
+                let ok = match msg {
+                    Message::TransferData(seg) => {
+                        let attempt = &mut attempts[usize::from(seg.seq)];
+                        let action = fault(seg.seq, *attempt);
+                        *attempt += 1;
+                        self.send_segment(dev, seg, action, &mut held)
                     }
-                    Some(Message::TransferAck(a)) => {
-                        next = u32::from(a.next_seq);
-                        window = u32::from(a.window);
-                        continue;
-                    }
-                    Some(Message::TransferAbortFromController(a)) => return Outcome::Aborted(*a),
-                    _ => return Outcome::Stopped,
-                }
-            }
-            let end = (next + window.max(1)).min(count);
-            let mut held = None;
-            for s in next..end {
-                let seq = s as u16;
-                let mut seg = segment(self.image, seq).unwrap();
-                let action = fault(seq, attempts[s as usize]);
-                attempts[s as usize] += 1;
-                let ok = match action {
-                    Seg::Send => self.send(dev, Message::TransferData(seg)),
-                    Seg::Drop => true,
-                    Seg::Duplicate => {
-                        self.send(dev, Message::TransferData(seg))
-                            && self.send(dev, Message::TransferData(seg))
-                    }
-                    Seg::Corrupt => {
-                        seg.bytes[0] ^= 0x5A;
-                        self.send(dev, Message::TransferData(seg))
-                    }
-                    Seg::Swap => {
-                        held = Some(seg);
-                        true
+                    other => {
+                        let flushed = match held.take() {
+                            Some(h) => self.send(dev, Message::TransferData(h)),
+                            None => true,
+                        };
+                        flushed && self.send(dev, other)
                     }
                 };
                 if !ok {
-                    return Outcome::Stopped;
-                }
-                if action != Seg::Swap
-                    && let Some(h) = held.take()
-                    && !self.send(dev, Message::TransferData(h))
-                {
                     return Outcome::Stopped;
                 }
             }
@@ -432,22 +421,20 @@ impl<'a> Flasher<'a> {
             {
                 return Outcome::Stopped;
             }
+            match sender.outcome() {
+                Some(SendOutcome::Complete { crc }) => return Outcome::Complete { crc },
+                Some(SendOutcome::Aborted(a)) => return Outcome::Aborted(a),
+                Some(SendOutcome::TimedOut | SendOutcome::Cancelled) => return Outcome::Stopped,
+                None => {}
+            }
             let replies = self.exchange(dev, now);
-            match replies.last() {
-                Some(Message::TransferAck(a)) => {
-                    retries = 0;
-                    next = u32::from(a.next_seq);
-                    window = u32::from(a.window);
-                }
-                Some(Message::TransferAbortFromController(a)) => return Outcome::Aborted(*a),
-                _ => {
-                    // No ack: the flasher's ack timeout, then the window again.
-                    retries += 1;
-                    if retries > 5 {
-                        return Outcome::Stopped;
-                    }
-                    *now += 500_000;
-                }
+            if replies.is_empty() {
+                // No ack: the flasher's ack timeout, then the unacknowledged part again.
+                *now += u64::from(ACK_TIMEOUT_MS) * 1000;
+                sender.on_timeout();
+            }
+            for reply in &replies {
+                sender.on_message(reply);
             }
         }
         Outcome::Stopped

@@ -3,9 +3,12 @@ use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
 
+pub mod eval;
 pub mod features;
+pub mod flash;
 pub mod model;
 pub mod sim;
+pub mod train;
 pub mod vectors;
 
 #[derive(Parser, Debug)]
@@ -30,9 +33,15 @@ enum Command {
     Vectors(vectors::VectorsArgs),
     /// Write the simulated hand (joints, limits, Eq. 20 motors) as MuJoCo MJCF.
     ExportMjcf(sim::ExportMjcfArgs),
+    /// Evolve a controller with CMA-ES in the simulated hand (SPEC §4–§6).
+    Train(Box<train::TrainArgs>),
+    /// Closed-loop pickup of objects by a model on held-out EMG, judged by SPEC §7.
+    Eval(Box<eval::EvalArgs>),
     /// Benchmarks (physics cost of the pickup episode).
     #[command(subcommand)]
     Bench(sim::BenchCommand),
+    /// Send a model file to the controller over CAN (SocketCAN: vcan0, can0).
+    Flash(flash::FlashArgs),
 }
 
 pub fn main() -> ExitCode {
@@ -43,6 +52,9 @@ pub fn main() -> ExitCode {
         Command::Vectors(args) => vectors::run(&args),
         Command::ExportMjcf(args) => sim::export_mjcf(&args),
         Command::Bench(cmd) => sim::run_bench(&cmd),
+        Command::Train(args) => train::run(&args),
+        Command::Eval(args) => eval::run(&args),
+        Command::Flash(args) => flash::run(&args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

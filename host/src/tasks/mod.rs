@@ -20,6 +20,7 @@ pub mod controller;
 pub mod episode;
 pub mod fitness;
 pub mod success;
+pub mod trace_csv;
 pub mod trajectory;
 
 pub use controller::{Controller, weights_f32};

@@ -96,6 +96,7 @@ mod frame;
 pub mod id;
 pub mod layout;
 mod message;
+mod sender;
 mod transfer;
 mod types;
 
@@ -107,6 +108,7 @@ pub use layout::{
     SignalLayout, Timing, frame_layout,
 };
 pub use message::Message;
+pub use sender::{SendOutcome, SendProgress, Sender, SenderError};
 pub use transfer::{
     ACK_TIMEOUT_MS, BUSY_ACK_INTERVAL_MS, IDLE_TIMEOUT_MS, IMAGE_CRC, MAX_IMAGE_BYTES, MAX_RETRIES,
     MAX_SEGMENTS, SEGMENT_BYTES, image_crc32, segment, segment_count,

@@ -103,7 +103,7 @@ pub const SIL_BINARIES: &[SilBinary] = &[
         prepare: None,
         // Physics and the firmware core under an emulated CPU: debug is too slow.
         release: true,
-        files: &["tests/data/quick-A-seed1.myogrip"],
+        files: &["tests/data/agent-A1.myogrip"],
         args: &[],
         env: &[],
         timeout: Duration::from_secs(1800),
