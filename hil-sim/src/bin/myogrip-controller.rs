@@ -7,8 +7,8 @@ use std::time::Duration;
 use clap::Parser;
 use myogrip_hil_sim::buslog::BusLog;
 use myogrip_hil_sim::controller::{self, ControllerOptions, Injections};
-use myogrip_host::emg_data::{Dataset, Participant};
-use myogrip_host::train::source::{DEFAULT_EMG_SEED, EmgSource};
+use myogrip_host::cli::emg_args::EmgArgs;
+use myogrip_host::emg_data::Dataset;
 
 #[derive(Parser, Debug)]
 #[command(
@@ -19,21 +19,8 @@ use myogrip_host::train::source::{DEFAULT_EMG_SEED, EmgSource};
 struct Args {
     #[arg(long)]
     iface: String,
-    /// Built-in synthetic participant A..F.
-    #[arg(long, conflicts_with_all = ["grasp", "open"], required_unless_present = "grasp")]
-    participant: Option<String>,
-    /// Real recordings while grasping (CSV of raw EMG).
-    #[arg(long, num_args = 1.., requires = "open")]
-    grasp: Vec<PathBuf>,
-    /// Real recordings while opening.
-    #[arg(long, num_args = 1.., requires = "grasp")]
-    open: Vec<PathBuf>,
-    /// Sampling rate of the recordings (Hz).
-    #[arg(long, default_value_t = 2667.683)]
-    rate: f64,
-    /// Seed of the synthetic participant's EMG (as `myogrip eval --emg-seed`).
-    #[arg(long, default_value_t = DEFAULT_EMG_SEED)]
-    emg_seed: u64,
+    #[command(flatten)]
+    emg: EmgArgs,
     /// The dataset the model was trained on; the stream is the other one's sequence 2.
     #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u8).range(1..=2))]
     dataset: u8,
@@ -93,15 +80,7 @@ fn main() -> ExitCode {
 }
 
 fn run(args: Args) -> anyhow::Result<()> {
-    let source = match &args.participant {
-        Some(p) => EmgSource::synthetic(Participant::parse(p)?, args.emg_seed),
-        None => EmgSource::Files {
-            grasp: args.grasp.clone(),
-            open: args.open.clone(),
-            rate_mhz: (args.rate * 1000.0).round() as u32,
-            channels: None,
-        },
-    };
+    let source = args.emg.source()?;
     let recording = source.load()?;
     let mut injections = Injections {
         rest_prelude_ms: args.rest_prelude_ms,

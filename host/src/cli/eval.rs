@@ -5,37 +5,20 @@ use anyhow::{Context, bail};
 use clap::Args;
 use myogrip_shared::model::Model;
 
-use crate::cli::features::rate_to_mhz;
-use crate::emg_data::{Dataset, Participant};
+use crate::cli::emg_args::EmgArgs;
+use crate::emg_data::Dataset;
 use crate::evaluate::{ObjectResult, heldout_inputs, pickups, summarise};
 use crate::sim::WorldConfig;
 use crate::sim::objects::{self, ObjectSet, ObjectSpec};
 use crate::tasks::{Controller, trace_csv};
-use crate::train::source::{DEFAULT_EMG_SEED, EmgSource};
 
 #[derive(Args, Debug)]
 pub struct EvalArgs {
     /// The model file to evaluate.
     #[arg(long)]
     pub model: PathBuf,
-    /// Built-in synthetic participant A..F.
-    #[arg(long, conflicts_with_all = ["grasp", "open"])]
-    pub participant: Option<String>,
-    /// Real recordings while grasping (CSV of raw EMG).
-    #[arg(long, num_args = 1.., requires = "open")]
-    pub grasp: Vec<PathBuf>,
-    /// Real recordings while opening.
-    #[arg(long, num_args = 1.., requires = "grasp")]
-    pub open: Vec<PathBuf>,
-    /// Sampling rate of the recordings (Hz); must be the model's.
-    #[arg(long, default_value_t = 2667.683)]
-    pub rate: f64,
-    /// Electrodes to use (0-based column or header name), comma separated.
-    #[arg(long, value_delimiter = ',')]
-    pub channels: Option<Vec<String>>,
-    /// Seed of the synthetic participant's EMG.
-    #[arg(long, default_value_t = DEFAULT_EMG_SEED)]
-    pub emg_seed: u64,
+    #[command(flatten)]
+    pub emg: EmgArgs,
     /// The dataset the model was trained on; sequence 2 of the other one is played.
     #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u8).range(1..=2))]
     pub dataset: u8,
@@ -68,17 +51,7 @@ pub fn run(args: &EvalArgs) -> anyhow::Result<()> {
         std::fs::read(&args.model).with_context(|| format!("reading {}", args.model.display()))?;
     let model = Model::decode(&bytes)
         .map_err(|e| anyhow::anyhow!("{}: not a valid model file: {e}", args.model.display()))?;
-    let emg = match &args.participant {
-        Some(p) => EmgSource::synthetic(Participant::parse(p)?, args.emg_seed),
-        None if !args.grasp.is_empty() => EmgSource::Files {
-            grasp: args.grasp.clone(),
-            open: args.open.clone(),
-            rate_mhz: rate_to_mhz(args.rate)?,
-            channels: args.channels.clone(),
-        },
-        None => bail!("give --participant A..F or --grasp FILE… --open FILE…"),
-    };
-    let rec = emg.load()?;
+    let rec = args.emg.source()?.load()?;
     let inputs = heldout_inputs(&model, &rec, Dataset::from_number(args.dataset)?)?;
     let set = match &args.objects {
         Some(path) => objects::load(path)?,

@@ -3,6 +3,7 @@ use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
 
+pub mod emg_args;
 pub mod eval;
 pub mod features;
 pub mod flash;

@@ -9,34 +9,14 @@ use clap::{Args, ValueEnum};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use myogrip_shared::model::TimeBase;
 
-use crate::cli::features::rate_to_mhz;
+use crate::cli::emg_args::EmgArgs;
 use crate::cmaes::Variant;
-use crate::emg_data::Participant;
-use crate::train::{
-    Ending, LogRow, MODEL_FILE, Progress, Run, SUMMARY_FILE, Settings,
-    source::{DEFAULT_EMG_SEED, EmgSource},
-};
+use crate::train::{Ending, LogRow, MODEL_FILE, Progress, Run, SUMMARY_FILE, Settings};
 
 #[derive(Args, Debug)]
 pub struct TrainArgs {
-    /// Built-in synthetic participant A..F (F has 2 channels).
-    #[arg(long, conflicts_with_all = ["grasp", "open"])]
-    pub participant: Option<String>,
-    /// Real recordings: CSV files of raw EMG while grasping (one measured block each).
-    #[arg(long, num_args = 1.., requires = "open")]
-    pub grasp: Vec<PathBuf>,
-    /// Real recordings while opening the hand.
-    #[arg(long, num_args = 1.., requires = "grasp")]
-    pub open: Vec<PathBuf>,
-    /// Sampling rate of the recordings (Hz).
-    #[arg(long, default_value_t = 2667.683)]
-    pub rate: f64,
-    /// Electrodes to use (0-based column or header name), comma separated.
-    #[arg(long, value_delimiter = ',')]
-    pub channels: Option<Vec<String>>,
-    /// Seed of the synthetic participant's EMG (the "recording"; not the training seed).
-    #[arg(long, default_value_t = DEFAULT_EMG_SEED)]
-    pub emg_seed: u64,
+    #[command(flatten)]
+    pub emg: EmgArgs,
     /// Training dataset; the other one is held out for choosing the agent.
     #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u8).range(1..=2))]
     pub dataset: u8,
@@ -110,23 +90,9 @@ pub const QUICK_EMG_WEIGHT_SCALE: f64 = 8.0;
 
 /// The run's settings from the arguments (paper defaults, then the preset, then flags).
 pub fn settings(args: &TrainArgs) -> anyhow::Result<Settings> {
-    let (emg, channels) = match &args.participant {
-        Some(p) => {
-            let p = Participant::parse(p)?;
-            (EmgSource::synthetic(p, args.emg_seed), p.channels())
-        }
-        None if !args.grasp.is_empty() => {
-            let emg = EmgSource::Files {
-                grasp: args.grasp.clone(),
-                open: args.open.clone(),
-                rate_mhz: rate_to_mhz(args.rate)?,
-                channels: args.channels.clone(),
-            };
-            let channels = emg.load()?.channels;
-            (emg, channels)
-        }
-        None => bail!("give --participant A..F or --grasp FILE… --open FILE…"),
-    };
+    let emg = args.emg.source()?;
+    // The recording is made (or read) again by the run; this only learns its channels.
+    let channels = emg.load()?.channels;
     let mut s = Settings::paper(emg, channels);
     s.dataset = args.dataset;
     s.time_base = match args.timebase {
