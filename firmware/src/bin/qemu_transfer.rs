@@ -1,8 +1,8 @@
 //! On-target test: the controller's model transfer into the inactive A/B slot on
 //! Cortex-M4F, with injected faults — lost, duplicated, reordered and corrupt segments,
 //! refused images, a flasher abort, a power cut at every flash operation and at frames of
-//! the transfer — plus boot without a model. The flasher is the protocol's go-back-N
-//! sender (docs/protocol.md): `shared`'s sans-IO `Sender`, without alloc.
+//! the transfer — plus boot without a model. The flasher is `controller::sim::flasher`
+//! (`shared`'s go-back-N `Sender` with fault injection), the one the host tests use.
 #![no_std]
 #![no_main]
 
@@ -13,16 +13,14 @@ use myogrip_firmware::controller::{Incompatibility, SlotStatus};
 use myogrip_firmware::{ensure, ensure_eq, ensure_ok};
 use myogrip_shared::model::{Model, ModelError, TimeBase};
 use myogrip_shared::network::{QuantWeights, Topology};
+use myogrip_firmware::controller::sim::flasher::{Flasher, Outcome as Transfer, Seg};
 use myogrip_shared::protocol::{
-    ACK_TIMEOUT_MS, AbortReason, FaultReason, Message, ModelSlot, NodeState, SendOutcome, Sender,
-    TransferAbort, TransferData, decode, image_crc32,
+    AbortReason, FaultReason, Message, ModelSlot, NodeState, TransferAbort, decode, image_crc32,
 };
 
 const VECTOR_MODEL: &[u8] = include_bytes!("../../../shared/vectors/model.myogrip");
 /// Room for a default-topology model file (3472 bytes with 3 channels).
 const IMAGE: usize = 4096;
-/// Segments of the largest image here.
-const MAX_SEGMENTS: usize = IMAGE.div_ceil(6);
 
 #[cortex_m_rt::entry]
 fn main() -> ! {
@@ -143,180 +141,6 @@ fn device() -> Result<QemuController, Failure> {
 fn reboot(dev: QemuController) -> QemuController {
     let (_, flash, _) = dev.into_parts();
     boot(flash.reboot(), 0)
-}
-
-// ---- the flasher -------------------------------------------------------------------------------
-
-/// What the flasher does with one data segment.
-#[derive(Clone, Copy, PartialEq, Eq)]
-enum Seg {
-    Send,
-    Drop,
-    Duplicate,
-    /// Flip bits of the payload (the announced CRC stays the good image's).
-    Corrupt,
-    /// Hold it back and send it after the next segment.
-    Swap,
-}
-
-#[derive(Clone, Copy, Debug, PartialEq, Eq, defmt::Format)]
-enum Transfer {
-    Complete {
-        crc: u32,
-    },
-    Aborted(TransferAbort),
-    /// The flasher stopped: frame budget spent, retries exhausted or no answer.
-    Stopped,
-}
-
-/// The flasher: `shared`'s go-back-N [`Sender`] (the one `myogrip flash` uses) driven
-/// against the device; `fault(seq, attempt)` picks each segment's fate; after
-/// `frame_budget` frames it goes silent (the power cut).
-struct Flasher<'a> {
-    image: &'a [u8],
-    frame_budget: usize,
-    frames_sent: usize,
-    /// Set to abort (as the user would) once this many segments were acknowledged.
-    abort_at: Option<u32>,
-}
-
-impl<'a> Flasher<'a> {
-    fn new(image: &'a [u8]) -> Self {
-        Flasher {
-            image,
-            frame_budget: usize::MAX,
-            frames_sent: 0,
-            abort_at: None,
-        }
-    }
-
-    fn send(&mut self, dev: &mut QemuController, msg: Message) -> bool {
-        if self.frames_sent >= self.frame_budget {
-            return false;
-        }
-        self.frames_sent += 1;
-        dev.bus_mut().push_message(&msg)
-    }
-
-    /// Polls the device a few times and hands its transfer replies to `sender` in order;
-    /// returns how many there were.
-    fn exchange(&mut self, dev: &mut QemuController, now: &mut u64, sender: &mut Sender) -> usize {
-        let mut replies = 0;
-        for _ in 0..4 {
-            *now += 1_000;
-            dev.poll(*now);
-            while let Some(frame) = dev.bus_mut().pop_sent() {
-                if let Ok(m @ (Message::TransferAck(_) | Message::TransferAbortFromController(_))) =
-                    decode(&frame)
-                {
-                    replies += 1;
-                    sender.on_message(&m);
-                }
-            }
-        }
-        replies
-    }
-
-    /// One data segment through the fault injector; false when the budget ran out.
-    fn send_segment(
-        &mut self,
-        dev: &mut QemuController,
-        mut seg: TransferData,
-        action: Seg,
-        held: &mut Option<TransferData>,
-    ) -> bool {
-        let ok = match action {
-            Seg::Send => self.send(dev, Message::TransferData(seg)),
-            Seg::Drop => true,
-            Seg::Duplicate => {
-                self.send(dev, Message::TransferData(seg))
-                    && self.send(dev, Message::TransferData(seg))
-            }
-            Seg::Corrupt => {
-                seg.bytes[0] ^= 0x5A;
-                self.send(dev, Message::TransferData(seg))
-            }
-            Seg::Swap => {
-                *held = Some(seg);
-                return true;
-            }
-        };
-        // A held-back segment follows the next one.
-        match held.take() {
-            Some(h) => ok && self.send(dev, Message::TransferData(h)),
-            None => ok,
-        }
-    }
-
-    fn run(
-        &mut self,
-        dev: &mut QemuController,
-        now: &mut u64,
-        mut fault: impl FnMut(u16, u32) -> Seg,
-    ) -> Transfer {
-        let Ok(mut sender) = Sender::new(self.image) else {
-            return Transfer::Stopped;
-        };
-        let mut attempts = [0u8; MAX_SEGMENTS];
-        let mut held: Option<TransferData> = None;
-        let mut cancel: Option<TransferAbort> = None;
-        for _ in 0..4_000 {
-            if cancel.is_none()
-                && self
-                    .abort_at
-                    .is_some_and(|at| sender.progress().acked_segments >= at)
-            {
-                sender.cancel();
-            }
-            while let Some(msg) = sender.poll() {
-                let ok = match msg {
-                    Message::TransferData(seg) => {
-                        let s = usize::from(seg.seq);
-                        let attempt = attempts.get(s).copied().unwrap_or(u8::MAX);
-                        if let Some(a) = attempts.get_mut(s) {
-                            *a = a.saturating_add(1);
-                        }
-                        let action = fault(seg.seq, u32::from(attempt));
-                        self.send_segment(dev, seg, action, &mut held)
-                    }
-                    other => {
-                        if let Message::TransferAbortFromFlasher(a) = other {
-                            cancel = Some(a);
-                        }
-                        let flushed = match held.take() {
-                            Some(h) => self.send(dev, Message::TransferData(h)),
-                            None => true,
-                        };
-                        flushed && self.send(dev, other)
-                    }
-                };
-                if !ok {
-                    return Transfer::Stopped;
-                }
-            }
-            if let Some(h) = held.take()
-                && !self.send(dev, Message::TransferData(h))
-            {
-                return Transfer::Stopped;
-            }
-            match sender.outcome() {
-                Some(SendOutcome::Complete { crc }) => return Transfer::Complete { crc },
-                Some(SendOutcome::Aborted(a)) => return Transfer::Aborted(a),
-                Some(SendOutcome::Cancelled) => {
-                    self.exchange(dev, now, &mut sender);
-                    return cancel.map_or(Transfer::Stopped, Transfer::Aborted);
-                }
-                Some(SendOutcome::TimedOut) => return Transfer::Stopped,
-                None => {}
-            }
-            if self.exchange(dev, now, &mut sender) == 0 {
-                // No ack: the flasher's ack timeout, then the unacknowledged part again.
-                *now += u64::from(ACK_TIMEOUT_MS) * 1000;
-                sender.on_timeout();
-            }
-        }
-        Transfer::Stopped
-    }
 }
 
 /// Runs a transfer of `image` with `fault` onto a fresh device; returns both.

@@ -7,6 +7,7 @@
 //! - [`SimBus`]: a scripted CAN bus: frames pushed into `rx` are received, frames sent land
 //!   in `tx`; receive errors and bus-off can be injected.
 //! - [`SimWatchdog`], [`SimClock`], [`ScriptedAdc`].
+//! - [`flasher`]: a model flasher with fault injection, for the transfer tests.
 
 use embedded_can::ErrorKind;
 use embedded_storage::nor_flash::{
@@ -17,6 +18,8 @@ use heapless::Deque;
 use myogrip_shared::protocol::{Message, RawFrame, encode_raw};
 
 use super::ports::{BusHealth, Clock, EmgAdc, Watchdog};
+
+pub mod flasher;
 
 /// Why a simulated flash operation failed.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

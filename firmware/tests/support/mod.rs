@@ -11,9 +11,8 @@ use myogrip_shared::joints::JOINT_COUNT;
 use myogrip_shared::model::{Model, TimeBase};
 use myogrip_shared::network::{QuantWeights, Topology};
 use myogrip_shared::protocol::{
-    ACK_TIMEOUT_MS, HandHeartbeat, JointAngles, Message, NodeState, PROTOCOL_VERSION, RawFrame,
-    SendOutcome, Sender, Touch, TouchMask, TransferAbort, TransferData, decode, image_crc32,
-    segment_count,
+    HandHeartbeat, JointAngles, Message, NodeState, PROTOCOL_VERSION, RawFrame, Touch, TouchMask,
+    decode,
 };
 
 /// 16 KiB of flash, 8-byte writes (STM32G4), 2 KiB pages: two 8 KiB slots.
@@ -280,166 +279,10 @@ pub fn noise(seed: u64, amplitude: i32) -> impl FnMut(u64) -> [i16; 3] {
 
 // ---- the flasher -------------------------------------------------------------------------
 
-/// What the flasher does with one data segment (injected faults).
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Seg {
-    Send,
-    Drop,
-    Duplicate,
-    /// Flip bits of the payload (the announced CRC stays that of the good image).
-    Corrupt,
-    /// Hold it back and send it after the next segment.
-    Swap,
-}
-
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Outcome {
-    Complete {
-        crc: u32,
-    },
-    Aborted(TransferAbort),
-    /// The flasher stopped (frame budget used up, or retries exhausted).
-    Stopped,
-}
-
-/// The flasher: `shared`'s go-back-N [`Sender`] (the one `myogrip flash` uses) driven
-/// against the simulated device, with `fault(seq, attempt)` deciding each data segment's
-/// fate and at most `frame_budget` frames sent (then the power is cut: [`Outcome::Stopped`]).
-pub struct Flasher<'a> {
-    pub image: &'a [u8],
-    pub announced_crc: u32,
-    pub frame_budget: usize,
-    pub frames_sent: usize,
-    /// Acks and aborts received.
-    pub replies: Vec<Message>,
-}
-
-impl<'a> Flasher<'a> {
-    pub fn new(image: &'a [u8]) -> Self {
-        Flasher {
-            image,
-            announced_crc: image_crc32(image),
-            frame_budget: usize::MAX,
-            frames_sent: 0,
-            replies: Vec::new(),
-        }
-    }
-
-    fn send(&mut self, dev: &mut Device, msg: Message) -> bool {
-        if self.frames_sent >= self.frame_budget {
-            return false;
-        }
-        self.frames_sent += 1;
-        push(dev, msg);
-        true
-    }
-
-    /// Polls the device a few times; returns its transfer replies in order.
-    fn exchange(&mut self, dev: &mut Device, now: &mut u64) -> Vec<Message> {
-        let mut replies = Vec::new();
-        for _ in 0..4 {
-            *now += 1_000;
-            dev.poll(*now);
-            for msg in sent(dev) {
-                if matches!(
-                    msg,
-                    Message::TransferAck(_) | Message::TransferAbortFromController(_)
-                ) {
-                    replies.push(msg);
-                }
-            }
-        }
-        self.replies.extend(replies.iter().copied());
-        replies
-    }
-
-    /// One data segment through the fault injector; false when the budget ran out.
-    fn send_segment(
-        &mut self,
-        dev: &mut Device,
-        mut seg: TransferData,
-        action: Seg,
-        held: &mut Option<TransferData>,
-    ) -> bool {
-        let ok = match action {
-            Seg::Send => self.send(dev, Message::TransferData(seg)),
-            Seg::Drop => true,
-            Seg::Duplicate => {
-                self.send(dev, Message::TransferData(seg))
-                    && self.send(dev, Message::TransferData(seg))
-            }
-            Seg::Corrupt => {
-                seg.bytes[0] ^= 0x5A;
-                self.send(dev, Message::TransferData(seg))
-            }
-            Seg::Swap => {
-                *held = Some(seg);
-                return true;
-            }
-        };
-        // A held-back segment follows the next one.
-        match held.take() {
-            Some(h) => ok && self.send(dev, Message::TransferData(h)),
-            None => ok,
-        }
-    }
-
-    pub fn run(
-        &mut self,
-        dev: &mut Device,
-        now: &mut u64,
-        mut fault: impl FnMut(u16, u32) -> Seg,
-    ) -> Outcome {
-        let Ok(mut sender) = Sender::with_crc(self.image, self.announced_crc) else {
-            return Outcome::Stopped;
-        };
-        let mut attempts = vec![0u32; segment_count(self.image.len() as u32) as usize];
-        let mut held = None;
-        for _ in 0..100_000 {
-            while let Some(msg) = sender.poll() {
-                let ok = match msg {
-                    Message::TransferData(seg) => {
-                        let attempt = &mut attempts[usize::from(seg.seq)];
-                        let action = fault(seg.seq, *attempt);
-                        *attempt += 1;
-                        self.send_segment(dev, seg, action, &mut held)
-                    }
-                    other => {
-                        let flushed = match held.take() {
-                            Some(h) => self.send(dev, Message::TransferData(h)),
-                            None => true,
-                        };
-                        flushed && self.send(dev, other)
-                    }
-                };
-                if !ok {
-                    return Outcome::Stopped;
-                }
-            }
-            if let Some(h) = held.take()
-                && !self.send(dev, Message::TransferData(h))
-            {
-                return Outcome::Stopped;
-            }
-            match sender.outcome() {
-                Some(SendOutcome::Complete { crc }) => return Outcome::Complete { crc },
-                Some(SendOutcome::Aborted(a)) => return Outcome::Aborted(a),
-                Some(SendOutcome::TimedOut | SendOutcome::Cancelled) => return Outcome::Stopped,
-                None => {}
-            }
-            let replies = self.exchange(dev, now);
-            if replies.is_empty() {
-                // No ack: the flasher's ack timeout, then the unacknowledged part again.
-                *now += u64::from(ACK_TIMEOUT_MS) * 1000;
-                sender.on_timeout();
-            }
-            for reply in &replies {
-                sender.on_message(reply);
-            }
-        }
-        Outcome::Stopped
-    }
-}
+// One fault-injecting flasher for these tests and the on-target ones (not every test
+// binary uses it).
+#[allow(unused_imports)]
+pub use myogrip_firmware::controller::sim::flasher::{Flasher, Outcome, Seg};
 
 /// A frame with an arbitrary (possibly non-protocol) shape.
 pub fn raw(id: u16, data: &[u8]) -> RawFrame {
