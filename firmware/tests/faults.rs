@@ -53,9 +53,10 @@ fn flat_channel_holds_posture_then_recovers() {
     let (t, fault) = first(&log, FaultReason::EmgFlat).expect("an EmgFlat frame");
     assert_eq!((fault.detail, fault.state), (1, NodeState::SafeHold));
     let latency_ms = (t - t0) / 1000;
-    // The high-pass needs a few ms to settle, then EMG_FLAT_MS of flat ticks.
+    // The high-pass needs a few ms to settle, then EMG_FLAT_MS of flat ticks; the safe
+    // state must be reached within 50 ms of the lead going quiet.
     assert!(latency_ms >= u64::from(EMG_FLAT_MS), "{latency_ms} ms");
-    assert!(latency_ms <= u64::from(EMG_FLAT_MS) + 40, "{latency_ms} ms");
+    assert!(latency_ms <= 50, "{latency_ms} ms");
     assert!(u64::from(fault.value) >= u64::from(EMG_FLAT_MS));
     assert!(first(&log, FaultReason::EmgSaturated).is_none());
     // Held: every target frame after the fault repeats the same posture.

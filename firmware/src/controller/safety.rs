@@ -16,9 +16,13 @@ pub use myogrip_shared::limits::{
 /// electrode, even over a relaxed muscle, delivers more; an electrode off or a broken lead
 /// delivers less.
 pub const EMG_FLAT_MEAN_ABS_COUNTS: u32 = 2;
-/// Flat for this long → hold posture + `EmgFlat`. 200 ms (20 ticks at 10 ms) rides out an
-/// electrode briefly lifting, and is shorter than a grasp takes to go wrong.
-pub const EMG_FLAT_MS: u32 = 200;
+/// Flat for this long → hold posture + `EmgFlat`. 20 ms (two 10 ms ticks, two whole iEMG
+/// windows) below the ADC's own noise cannot come from a live electrode — the quietest
+/// synthetic participant rests at ≈ 5 counts mean |emg| — and holding the posture is
+/// harmless if it was a glitch, while a hand acting on a dead channel is not: with the
+/// filter's settling and the next tick, the fault frame is out within 50 ms of the lead
+/// going quiet.
+pub const EMG_FLAT_MS: u32 = 20;
 /// A raw sample within this many counts of full scale (`emgmax`) is at the rail. 64 counts
 /// (0.8 % of 8192) allows for the front end's offset when its output saturates.
 pub const EMG_RAIL_MARGIN_COUNTS: u16 = 64;

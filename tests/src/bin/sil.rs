@@ -648,14 +648,16 @@ fn flat_emg(ctx: &Ctx) -> Result<()> {
             "debounce_ms": debounce / 1000, "fault_frame_ms_after_debounce": t_fault.saturating_sub(due) as f64 / 1000.0,
             "safe_hold_ms_after_flat": safe.saturating_sub(start) as f64 / 1000.0})
     );
+    // Not before the debounce (a live channel is never flagged early), and the safe state
+    // and the fault frame within 50 ms of bus time of the channel going flat.
     ensure!(
-        t_fault >= due && t_fault - due <= 50_000,
+        t_fault >= due && t_fault - start <= 50_000,
         "EmgFlat {} µs after the flat start",
         t_fault - start
     );
     ensure!(
-        safe <= t_fault + 1_000,
-        "SafeHold at {safe}, the fault at {t_fault}"
+        safe.saturating_sub(start) <= 50_000 && safe <= t_fault + 1_000,
+        "SafeHold at {safe}, the fault at {t_fault}, the flat start at {start}"
     );
     Ok(())
 }
@@ -680,7 +682,7 @@ fn bus_off(ctx: &Ctx) -> Result<()> {
             "first_frame_after_recovery_ms": first_after.map(|t| (t - on) as f64 / 1000.0)})
     );
     ensure!(
-        safe - off <= 60_000,
+        safe - off <= 50_000,
         "SafeHold {} µs after bus-off",
         safe - off
     );
