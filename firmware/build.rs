@@ -1,7 +1,8 @@
 //! Picks the linker memory map of the board being built: `memory/<board>.x` becomes the
 //! `memory.x` that cortex-m-rt's `link.x` includes. Host builds (no board feature) need
-//! none and get none; two boards at once is an error rather than a silent pick.
-use std::path::PathBuf;
+//! none and get none; two boards at once is an error rather than a silent pick. The QEMU
+//! board also gets its EMG test vector in binary form ([`emg_vector`]).
+use std::path::{Path, PathBuf};
 
 /// (Cargo feature, memory file) of every board.
 const BOARDS: &[(&str, &str)] = &[("board-qemu", "qemu.x"), ("board-stm32", "stm32.x")];
@@ -24,6 +25,53 @@ fn main() {
         .unwrap_or_else(|e| panic!("{feature}: copying {}: {e}", source.display()));
     println!("cargo:rustc-link-search={}", out.display());
     default_model();
+    if feature == "board-qemu" {
+        emg_vector(&out);
+    }
+}
+
+/// `shared/vectors/emg.csv` (a header line, then rows of decimal ADC counts, one column per
+/// channel) as the QEMU board's ADC plays it: `emg.i16` holds every row's counts as `i16`
+/// LE, row after row, and `emg_vector.rs` its shape (`EMG_COLUMNS`, `EMG_ROWS`). Parsed
+/// here, not in the image: a parser in the firmware would cost ≈ 4 KB of flash that no
+/// real board has. A malformed file fails the build, naming the line.
+fn emg_vector(out: &Path) {
+    let manifest = PathBuf::from(std::env::var_os("CARGO_MANIFEST_DIR").expect("cargo sets it"));
+    let path = manifest.join("../shared/vectors/emg.csv");
+    println!("cargo:rerun-if-changed={}", path.display());
+    let text = std::fs::read_to_string(&path)
+        .unwrap_or_else(|e| panic!("reading {}: {e}", path.display()));
+    let mut lines = text.lines();
+    let header = lines.next().unwrap_or_default();
+    let columns = header.split(',').count();
+    let mut bytes = Vec::new();
+    let mut rows = 0usize;
+    for (i, line) in lines.enumerate() {
+        let line_no = i + 2;
+        let fields: Vec<&str> = line.split(',').collect();
+        if fields.len() != columns {
+            panic!(
+                "{}:{line_no}: {} fields, the header has {columns}",
+                path.display(),
+                fields.len()
+            );
+        }
+        for field in fields {
+            let count: i16 = field.parse().unwrap_or_else(|e| {
+                panic!("{}:{line_no}: `{field}` is no i16 count: {e}", path.display())
+            });
+            bytes.extend_from_slice(&count.to_le_bytes());
+        }
+        rows += 1;
+    }
+    std::fs::write(out.join("emg.i16"), &bytes).expect("writing emg.i16");
+    let shape = format!(
+        "/// Columns (channels) of the EMG test vector.\n\
+         pub const EMG_COLUMNS: usize = {columns};\n\
+         /// Rows (samples) of the EMG test vector.\n\
+         pub const EMG_ROWS: usize = {rows};\n"
+    );
+    std::fs::write(out.join("emg_vector.rs"), shape).expect("writing emg_vector.rs");
 }
 
 /// The model file an image embeds as its default (`boards::stm32::model`, by

@@ -34,7 +34,7 @@ fn main() -> ! {
             Err(abort) => defmt::error!("the embedded model was refused: {}", abort),
         }
     }
-    let mut adc = VectorAdc::new(qemu::EMG_VECTOR.text(), 3);
+    let mut adc = VectorAdc::new(qemu::EMG_VECTOR.rows(), 3);
     let mut hand = ScriptedHand::default();
     let mut sample = [0i16; 3];
     let start = clock.now_us();

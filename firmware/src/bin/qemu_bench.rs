@@ -62,7 +62,7 @@ fn main() -> ! {
         defmt::error!("the vectors' model was refused");
         qemu::exit(1);
     }
-    let mut adc = VectorAdc::new(qemu::EMG_VECTOR.text(), 3);
+    let mut adc = VectorAdc::new(qemu::EMG_VECTOR.rows(), 3);
     let mut hand = ScriptedHand::default();
     let mut sample = [0i16; 3];
     let painted = qemu::stack::paint();
@@ -105,7 +105,7 @@ fn main() -> ! {
         qemu::exit(1)
     };
     let mut state = NetState::new();
-    let mut adc = VectorAdc::new(qemu::EMG_VECTOR.text(), 3);
+    let mut adc = VectorAdc::new(qemu::EMG_VECTOR.rows(), 3);
     for _ in 0..PART_RUNS {
         adc.read(&mut sample);
         let window = measured(|| extractor.push(&sample).is_some());

@@ -1,37 +1,50 @@
-//! The EMG ADC of the QEMU board: plays an EMG recording stored in the image (the CSV
-//! format of `shared/vectors/emg.csv`, one column per channel), one row per conversion.
+//! The EMG ADC of the QEMU board: plays an EMG recording stored in the image
+//! ([`super::EMG_VECTOR`]: `shared/vectors/emg.csv` in binary form), one row per conversion.
 use crate::controller::ports::EmgAdc;
 
-use super::csv::{CsvError, Rows, parse_row};
+use super::EmgRows;
 use myogrip_shared::emg::MAX_CHANNELS;
 
-/// Plays `text` once; after its last row (or a malformed one) no new sample is ready.
+/// Why the recording cannot be played.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, defmt::Format)]
+pub enum AdcError {
+    /// The ADC converts another number of channels than the recording has columns.
+    ChannelMismatch { columns: u8, channels: u8 },
+}
+
+/// Plays `rows` once; after its last row no new sample is ready.
 pub struct VectorAdc {
-    text: &'static str,
-    rows: Rows<'static>,
+    rows: EmgRows,
     channels: usize,
-    error: Option<CsvError>,
+    /// Byte offset of the next row.
+    next: usize,
+    error: Option<AdcError>,
 }
 
 impl VectorAdc {
-    /// `channels` columns per row (clamped to 1..=MAX_CHANNELS).
-    pub fn new(text: &'static str, channels: usize) -> VectorAdc {
+    /// `channels` per conversion (clamped to 1..=MAX_CHANNELS); a recording with another
+    /// number of columns plays nothing and reports [`AdcError::ChannelMismatch`].
+    pub fn new(rows: EmgRows, channels: usize) -> VectorAdc {
+        let channels = channels.clamp(1, MAX_CHANNELS);
+        let error = (rows.columns != channels).then(|| AdcError::ChannelMismatch {
+            columns: u8::try_from(rows.columns).unwrap_or(u8::MAX),
+            channels: channels as u8, // ≤ MAX_CHANNELS
+        });
         VectorAdc {
-            text,
-            rows: Rows::new(text),
-            channels: channels.clamp(1, MAX_CHANNELS),
-            error: None,
+            rows,
+            channels,
+            next: 0,
+            error,
         }
     }
 
     /// Back to the first row.
     pub fn rewind(&mut self) {
-        self.rows = Rows::new(self.text);
-        self.error = None;
+        self.next = 0;
     }
 
-    /// The malformed row that stopped playback, if any.
-    pub fn error(&self) -> Option<CsvError> {
+    /// Why the recording was not played, if it was not.
+    pub fn error(&self) -> Option<AdcError> {
         self.error
     }
 }
@@ -45,28 +58,14 @@ impl EmgAdc for VectorAdc {
         if self.error.is_some() {
             return false;
         }
-        let Some(line) = self.rows.next_line() else {
+        let end = self.next + 2 * self.channels;
+        let Some(row) = self.rows.counts.get(self.next..end) else {
             return false;
         };
-        let parsed = match self.channels {
-            1 => parse_row::<1>(line.1, line.0).map(|r| store(&r, out)),
-            2 => parse_row::<2>(line.1, line.0).map(|r| store(&r, out)),
-            3 => parse_row::<3>(line.1, line.0).map(|r| store(&r, out)),
-            _ => parse_row::<MAX_CHANNELS>(line.1, line.0).map(|r| store(&r, out)),
-        };
-        match parsed {
-            Ok(()) => true,
-            Err(e) => {
-                self.error = Some(e);
-                false
-            }
+        for (dst, count) in out.iter_mut().zip(row.chunks_exact(2)) {
+            *dst = i16::from_le_bytes([count[0], count[1]]);
         }
-    }
-}
-
-/// ADC counts into `out`, saturated to `i16` (the vectors stay in the 14-bit range).
-fn store(row: &[i64], out: &mut [i16]) {
-    for (dst, &v) in out.iter_mut().zip(row) {
-        *dst = v.clamp(i64::from(i16::MIN), i64::from(i16::MAX)) as i16;
+        self.next = end;
+        true
     }
 }

@@ -37,24 +37,40 @@ pub fn boot_with(flash: QemuFlash, config: DeviceConfig, now_us: u64) -> QemuCon
     Controller::new(SimBus::new(), flash, SimWatchdog::default(), config, now_us)
 }
 
-const EMG_LEN: usize = include_bytes!("../../../../shared/vectors/emg.csv").len();
+// EMG_COLUMNS, EMG_ROWS: the shape of the vector (build.rs, `emg_vector`).
+include!(concat!(env!("OUT_DIR"), "/emg_vector.rs"));
 
-/// The vectors' EMG (`shared/vectors/emg.csv`), which the image and the benchmark play:
-/// test input of this board, not firmware, so it lives in `.test_data` (memory/qemu.x),
-/// which the flash budget of `fw bench` leaves out.
+/// The vectors' EMG (`shared/vectors/emg.csv`, as `i16` LE counts row after row, converted
+/// by build.rs), which the image and the benchmark play: test input of this board, not
+/// firmware, so it lives in `.test_data` (memory/qemu.x), which the flash budget of
+/// `fw bench` leaves out.
 #[unsafe(link_section = ".test_data")]
-pub static EMG_VECTOR: TestData<EMG_LEN> =
-    TestData(*include_bytes!("../../../../shared/vectors/emg.csv"));
+pub static EMG_VECTOR: EmgVector<{ EMG_ROWS * EMG_COLUMNS * 2 }> = EmgVector {
+    columns: EMG_COLUMNS,
+    counts: *include_bytes!(concat!(env!("OUT_DIR"), "/emg.i16")),
+};
 
-/// Bytes that are test input of this board.
-#[repr(transparent)]
-pub struct TestData<const N: usize>(pub [u8; N]);
+/// An EMG recording in the image: ADC counts as `i16` LE, `columns` per row (sample).
+pub struct EmgVector<const BYTES: usize> {
+    pub columns: usize,
+    pub counts: [u8; BYTES],
+}
 
-impl<const N: usize> TestData<N> {
-    /// The bytes as text ("" if they are not UTF-8: the vectors are ASCII).
-    pub fn text(&'static self) -> &'static str {
-        core::str::from_utf8(&self.0).unwrap_or("")
+impl<const BYTES: usize> EmgVector<BYTES> {
+    /// The rows, each `columns` counts of 2 bytes.
+    pub fn rows(&'static self) -> EmgRows {
+        EmgRows {
+            columns: self.columns,
+            counts: &self.counts,
+        }
     }
+}
+
+/// The rows of an [`EmgVector`], without its length in the type.
+#[derive(Clone, Copy)]
+pub struct EmgRows {
+    pub columns: usize,
+    pub counts: &'static [u8],
 }
 
 /// Time of 1-based sample `n` at the board's ADC rate, µs (rounded down).
