@@ -11,6 +11,7 @@
 #![cfg_attr(not(test), no_std)]
 #![forbid(unsafe_code)]
 
+pub mod crc32;
 pub mod emg;
 pub mod fixed;
 pub mod joints;

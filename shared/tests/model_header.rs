@@ -6,10 +6,19 @@ mod model_support;
 
 use myogrip_shared::emg::{FeatureParams, MAX_CHANNELS};
 use myogrip_shared::model::{
-    CRC_LEN, HEADER_LEN, Header, JointTable, MAX_BODY_BYTES, Model, ModelError, TimeBase,
+    CRC, CRC_LEN, HEADER_LEN, Header, JointTable, MAX_BODY_BYTES, Model, ModelError, TimeBase,
     WeightFormat,
 };
 use myogrip_shared::network::{JointRangeCentideg, Topology};
+
+/// The file CRC is CRC-32/ISO-HDLC: its catalogue check value, and zlib's value of a
+/// longer text (every byte value, so the bitwise update sees each one).
+#[test]
+fn file_crc_is_crc32_iso_hdlc() {
+    assert_eq!(CRC.checksum(b"123456789"), 0xCBF4_3926);
+    let all: Vec<u8> = (0..=255u8).collect();
+    assert_eq!(CRC.checksum(&all), 0x2905_8C73);
+}
 
 #[test]
 fn header_table() {

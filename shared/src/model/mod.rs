@@ -41,6 +41,7 @@ mod header;
 pub use error::{BodyError, EncodeError, Field, ModelError, ShapeError};
 pub use header::Header;
 
+use crate::crc32::Crc32;
 use crate::emg::{FeatureParams, MAX_CHANNELS};
 use crate::joints::JOINT_COUNT;
 use crate::network::{
@@ -57,7 +58,7 @@ pub const HEADER_LEN: usize = 12;
 /// Bytes after the body.
 pub const CRC_LEN: usize = 4;
 /// The file checksum: CRC-32/ISO-HDLC (zlib's, `cksum -a crc32b`'s).
-pub const CRC: crc::Crc<u32> = crc::Crc::<u32>::new(&crc::CRC_32_ISO_HDLC);
+pub const CRC: Crc32 = Crc32::new(&crc::CRC_32_ISO_HDLC);
 
 /// SPEC §4: the 10 ms control step.
 pub const DEFAULT_CONTROL_PERIOD_US: u32 = 10_000;

@@ -2,6 +2,7 @@
 //! The exchange itself is documented in `docs/protocol.md` and the module doc.
 
 use super::types::TransferData;
+use crate::crc32::Crc32;
 
 /// Image bytes per data segment.
 pub const SEGMENT_BYTES: usize = 6;
@@ -17,7 +18,7 @@ pub const MAX_IMAGE_BYTES: u32 = MAX_SEGMENTS * SEGMENT_BYTES as u32;
 /// Not the model file's own CRC-32/ISO-HDLC: a file that ends in its own ISO-HDLC CRC
 /// has the same ISO-HDLC CRC as every other valid file (the CRC residue 0x2144DF1C), so
 /// it could not tell two models apart. A different polynomial has no such residue.
-pub const IMAGE_CRC: crc::Crc<u32> = crc::Crc::<u32>::new(&crc::CRC_32_ISCSI);
+pub const IMAGE_CRC: Crc32 = Crc32::new(&crc::CRC_32_ISCSI);
 
 /// [`IMAGE_CRC`] of a whole image.
 pub fn image_crc32(image: &[u8]) -> u32 {
@@ -83,6 +84,10 @@ mod tests {
     fn image_crc_is_crc32c_and_separates_self_checked_files() {
         // The CRC-32C check value ("123456789").
         assert_eq!(image_crc32(b"123456789"), 0xE306_9283);
+        // Every byte value (the bitwise update sees each one); value from a reference
+        // implementation of CRC-32C.
+        let all: [u8; 256] = core::array::from_fn(|i| i as u8);
+        assert_eq!(image_crc32(&all), 0x9C44_184B);
         // Two files each ending in their own ISO-HDLC CRC: equal ISO-HDLC residue,
         // different CRC-32C.
         let hdlc = crc::Crc::<u32>::new(&crc::CRC_32_ISO_HDLC);
