@@ -130,6 +130,8 @@ proptest! {
         prop_assert!(frame.is_standard() && frame.is_data_frame());
         prop_assert_eq!(frame.id(), Id::Standard(StandardId::new(m.id()).expect("11-bit")));
         prop_assert_eq!(Some(frame.dlc()), frame_layout(m.id()).map(|l| usize::from(l.dlc)));
+        // The encoder's constant (ID, DLC) are the message's layout's.
+        prop_assert_eq!(m.id_dlc(), (m.layout().id, m.layout().dlc));
         prop_assert_eq!(decode(&frame), Ok(m));
     }
 }

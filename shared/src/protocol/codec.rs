@@ -37,11 +37,11 @@ pub enum DecodeError {
 
 /// The frame for `msg` in the crate's own frame type. Never fails.
 pub fn encode_raw(msg: &Message) -> RawFrame {
-    let layout = msg.layout();
+    let (id, dlc) = msg.id_dlc();
     let payload = encode_payload(msg).to_le_bytes();
     // DLC ≤ 8 for every layout (checked by a test), so `get` always succeeds.
-    let data = payload.get(..usize::from(layout.dlc)).unwrap_or(&payload);
-    RawFrame::standard(layout.id, data).unwrap_or_default()
+    let data = payload.get(..usize::from(dlc)).unwrap_or(&payload);
+    RawFrame::standard(id, data).unwrap_or_default()
 }
 
 /// The frame for `msg` in any `embedded_can` frame type; `None` only if `F::new` refuses
