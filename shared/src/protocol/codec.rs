@@ -5,7 +5,7 @@ use embedded_can::{Frame, Id, StandardId};
 use super::field::Field;
 use super::frame::RawFrame;
 use super::id;
-use super::layout::{FrameLayout, fields, frame_layout};
+use super::layout::{FRAMES, fields};
 use super::message::Message;
 use super::types::{
     AbortReason, AckStatus, ControllerHeartbeat, Fault, FaultReason, HandHeartbeat, JointAngles,
@@ -67,12 +67,16 @@ pub fn decode(frame: &impl Frame) -> Result<Message, DecodeError> {
 /// Decodes a base-ID data frame given as ID and data bytes (for frame types that do not
 /// implement `embedded_can::Frame`).
 pub fn decode_standard(id: u16, data: &[u8]) -> Result<Message, DecodeError> {
-    let layout = frame_layout(id).ok_or(DecodeError::UnknownId { id })?;
-    if data.len() != usize::from(layout.dlc) {
+    let (_, dlc) = DLC_BY_ID
+        .iter()
+        .copied()
+        .find(|&(known, _)| known == id)
+        .ok_or(DecodeError::UnknownId { id })?;
+    if data.len() != usize::from(dlc) {
         let found = u8::try_from(data.len()).unwrap_or(u8::MAX);
         return Err(DecodeError::WrongLength {
             id,
-            expected: layout.dlc,
+            expected: dlc,
             found,
         });
     }
@@ -80,12 +84,65 @@ pub fn decode_standard(id: u16, data: &[u8]) -> Result<Message, DecodeError> {
     for (dst, src) in bytes.iter_mut().zip(data) {
         *dst = *src;
     }
-    decode_payload(layout, u64::from_le_bytes(bytes))
+    decode_payload(id, u64::from_le_bytes(bytes))
 }
+
+// What decoding needs of the layouts, taken from `FRAMES` at compile time: with only
+// these tables referenced, the layouts' signal descriptions (DBC names, ranges, value
+// tables: ≈ 5 KB) stay out of a firmware image that decodes frames.
+
+/// `(id, dlc)` of every frame, in `FRAMES` order.
+const DLC_BY_ID: [(u16, u8); FRAMES.len()] = {
+    let mut table = [(0, 0); FRAMES.len()];
+    let mut i = 0;
+    while i < FRAMES.len() {
+        table[i] = (FRAMES[i].id, FRAMES[i].dlc);
+        i += 1;
+    }
+    table
+};
+
+/// Enumerated signals (those with a value table) of all frames.
+const ENUMERATED_COUNT: usize = {
+    let mut n = 0;
+    let mut i = 0;
+    while i < FRAMES.len() {
+        let mut j = 0;
+        while j < FRAMES[i].signals.len() {
+            if !FRAMES[i].signals[j].values.is_empty() {
+                n += 1;
+            }
+            j += 1;
+        }
+        i += 1;
+    }
+    n
+};
+
+/// `(frame id, field, DBC name)` of every enumerated signal: the names a
+/// [`DecodeError::BadValue`] reports.
+const ENUMERATED: [(u16, Field, &str); ENUMERATED_COUNT] = {
+    let mut table = [(0, Field::byte(0), ""); ENUMERATED_COUNT];
+    let mut n = 0;
+    let mut i = 0;
+    while i < FRAMES.len() {
+        let mut j = 0;
+        while j < FRAMES[i].signals.len() {
+            let signal = &FRAMES[i].signals[j];
+            if !signal.values.is_empty() {
+                table[n] = (FRAMES[i].id, signal.field, signal.name);
+                n += 1;
+            }
+            j += 1;
+        }
+        i += 1;
+    }
+    table
+};
 
 /// Reads fields of one frame's payload, turning undefined values into `BadValue`.
 struct Reader {
-    layout: &'static FrameLayout,
+    id: u16,
     payload: u64,
 }
 
@@ -107,19 +164,18 @@ impl Reader {
         i16::try_from(field.read_i32(self.payload)).unwrap_or(i16::MAX)
     }
 
-    /// The DBC name of the signal at `field` (for error reports).
+    /// The DBC name of the enumerated signal at `field` (for error reports).
     fn name_of(&self, field: Field) -> &'static str {
-        self.layout
-            .signals
+        ENUMERATED
             .iter()
-            .find(|s| s.field == field)
-            .map_or("Reserved", |s| s.name)
+            .find(|&&(id, f, _)| id == self.id && f == field)
+            .map_or("Reserved", |&(_, _, name)| name)
     }
 
     fn enumerated<T>(&self, field: Field, from_u8: fn(u8) -> Option<T>) -> Result<T, DecodeError> {
         let raw = self.u8(field);
         from_u8(raw).ok_or(DecodeError::BadValue {
-            id: self.layout.id,
+            id: self.id,
             signal: self.name_of(field),
             raw: u32::from(raw),
         })
@@ -129,7 +185,7 @@ impl Reader {
         match self.u32(field) {
             0 => Ok(()),
             raw => Err(DecodeError::BadValue {
-                id: self.layout.id,
+                id: self.id,
                 signal: "Reserved",
                 raw,
             }),
@@ -175,9 +231,8 @@ fn group_of(id: u16, base: u16) -> Option<JointGroup> {
     JointGroup::new(u8::try_from(offset).ok()?)
 }
 
-fn decode_payload(layout: &'static FrameLayout, payload: u64) -> Result<Message, DecodeError> {
-    let r = Reader { layout, payload };
-    let id = layout.id;
+fn decode_payload(id: u16, payload: u64) -> Result<Message, DecodeError> {
+    let r = Reader { id, payload };
     let msg = match id {
         id::CONTROLLER_FAULT => Message::ControllerFault(r.fault()?),
         id::HAND_FAULT => Message::HandFault(r.fault()?),
@@ -337,5 +392,29 @@ fn encode_payload(msg: &Message) -> u64 {
             let p = NEXT_SEQ.write(p, u32::from(a.next_seq));
             CRC32.write(p, a.crc32)
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn decode_tables_follow_the_layouts() {
+        assert_eq!(DLC_BY_ID.len(), FRAMES.len());
+        for (layout, &(id, dlc)) in FRAMES.iter().zip(&DLC_BY_ID) {
+            assert_eq!((id, dlc), (layout.id, layout.dlc));
+            let r = Reader { id, payload: 0 };
+            for signal in layout.signals {
+                if !signal.values.is_empty() {
+                    assert_eq!(r.name_of(signal.field), signal.name, "{}", layout.name);
+                }
+            }
+        }
+        let enumerated: usize = FRAMES
+            .iter()
+            .map(|l| l.signals.iter().filter(|s| !s.values.is_empty()).count())
+            .sum();
+        assert_eq!(ENUMERATED.len(), enumerated);
     }
 }
