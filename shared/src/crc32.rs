@@ -41,7 +41,9 @@ impl Crc32 {
         }
     }
 
-    /// The CRC of `bytes`.
+    /// The CRC of `bytes`. Not inlined: unrolled into each caller it costs flash, and no
+    /// caller is on a hot path.
+    #[inline(never)]
     pub fn checksum(&self, bytes: &[u8]) -> u32 {
         let mut crc = self.init;
         for &byte in bytes {

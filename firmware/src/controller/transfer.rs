@@ -155,7 +155,9 @@ impl Receiving {
     }
 
     /// Writes the stage at its place in the image (padded with `0xFF` to the write size
-    /// when `last`); returns the slot offset on failure.
+    /// when `last`); returns the slot offset on failure. Not inlined: two callers, a cold
+    /// path (as for the frame senders below, one copy each saves flash).
+    #[inline(never)]
     fn write_stage<F: ModelFlash>(
         &mut self,
         flash: &mut F,
@@ -233,11 +235,13 @@ where
         self.active.as_ref().map_or(SlotId::A, |a| a.slot.other())
     }
 
+    #[inline(never)]
     fn send_ack(&mut self, ack: TransferAck) {
         self.queue(&Message::TransferAck(ack));
     }
 
     /// Ends any transfer with an abort frame.
+    #[inline(never)]
     fn refuse(&mut self, (reason, detail, value): Refusal, now_us: u64) {
         let next_seq = match &self.transfer.state {
             State::Receiving(r) => seq_u16(r.next_seq),
