@@ -58,7 +58,10 @@ fn emg_vector(out: &Path) {
         }
         for field in fields {
             let count: i16 = field.parse().unwrap_or_else(|e| {
-                panic!("{}:{line_no}: `{field}` is no i16 count: {e}", path.display())
+                panic!(
+                    "{}:{line_no}: `{field}` is no i16 count: {e}",
+                    path.display()
+                )
             });
             bytes.extend_from_slice(&count.to_le_bytes());
         }
