@@ -3,8 +3,9 @@
 //! ([`crate::protocol::IMAGE_CRC`]) — both reflected 32-bit CRCs, computed four bits at a
 //! time: a 64-byte table per polynomial instead of the usual 1 KB one (the firmware's flash
 //! holds both), about 2.5 times the work of a byte table, which an image checked once per
-//! load or transfer does not notice. The parameters are the `crc` crate's catalogue
-//! entries; the tests compare with its implementation.
+//! load or transfer does not notice. The `crc` crate's own table-less `NoTable` was
+//! measured too: its checksum alone is 1578 bytes of Cortex-M4 code. The parameters are the
+//! `crc` crate's catalogue entries; the tests compare with its implementation.
 
 /// A reflected CRC-32 (`refin` and `refout`, width 32).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
