@@ -1,6 +1,7 @@
 //! On-target test: the test vectors of `shared/vectors/` (written by the host's
 //! reference, `myogrip vectors`) reproduced bit for bit on Cortex-M4F — features,
-//! network outputs, joint targets and the joint-target frames.
+//! network outputs, joint targets and the joint-target frames — and the firmware's own
+//! network kernel equal to shared's portable one on random layers.
 #![no_std]
 #![no_main]
 
@@ -10,12 +11,16 @@ use myogrip_firmware::boards::qemu::hand::ScriptedHand;
 use myogrip_firmware::boards::qemu::harness::{self, Outcome, Test};
 use myogrip_firmware::boards::qemu::{DEVICE, QemuFlash, boot_with, sample_time_us};
 use myogrip_firmware::controller::DeviceConfig;
+use myogrip_firmware::controller::dsp::{DspLayer, UNROLLED};
 use myogrip_firmware::{ensure, ensure_eq, ensure_ok};
 use myogrip_shared::emg::{FeatureExtractor, TickSchedule};
 use myogrip_shared::fixed::ACT_ONE;
 use myogrip_shared::joints::{JOINT_COUNT, TOUCH_COUNT};
 use myogrip_shared::model::Model;
-use myogrip_shared::network::{MAX_INPUTS, NetworkQ, targets_centideg};
+use myogrip_shared::network::{
+    MAX_INPUTS, MAX_WEIGHT_SHIFT, NetworkQ, PACK_LANES, PackedLayer, PortableLayer,
+    targets_centideg,
+};
 use myogrip_shared::protocol::ModelSlot;
 use myogrip_shared::protocol::{JointAngles, Message, encode_raw};
 
@@ -58,6 +63,10 @@ fn main() -> ! {
             Test {
                 name: "controller_replays_ticks_and_frames",
                 run: controller_replays_ticks_and_frames,
+            },
+            Test {
+                name: "dsp_layer_equals_portable_layer",
+                run: dsp_layer_equals_portable_layer,
             },
         ],
     )
@@ -291,5 +300,122 @@ fn controller_replays_ticks_and_frames() -> Outcome {
         frames.next().is_none(),
         "frames.log has frames the controller did not send"
     );
+    Ok(())
+}
+
+/// Rows per random layer in [`dsp_layer_equals_portable_layer`].
+const TEST_ROWS: usize = 9;
+
+/// Word-aligned test buffers, as the controller's are (the kernel's fast path needs it).
+#[repr(C, align(4))]
+struct Layer {
+    rows: [[i16; PACK_LANES]; TEST_ROWS * UNROLLED],
+    acts: [[i16; PACK_LANES]; UNROLLED + 1],
+}
+
+/// xorshift32: reproducible test data without a dependency.
+struct Xorshift(u32);
+
+impl Xorshift {
+    fn next(&mut self) -> u32 {
+        let mut x = self.0;
+        x ^= x << 13;
+        x ^= x >> 17;
+        x ^= x << 5;
+        self.0 = x;
+        x
+    }
+
+    /// A random i16 shrunk by a random 0..=15 bits, so that sums land anywhere from deep
+    /// saturation to the middle of the tanh table.
+    fn value(&mut self, max_drop: u32) -> i16 {
+        let v = self.next();
+        ((v as i16) >> ((v >> 16) % (max_drop + 1))) as i16
+    }
+}
+
+/// The kernel the controller runs (`DspLayer`: SMLALD blocks + the 32-bit tanh path in
+/// assembly) against shared's `PortableLayer`, bit for bit: every group count 1..=10, every
+/// weight shift 0..=24 (the kernel takes 9..=14 itself), random and extreme weights,
+/// activations and states, fewer outputs than rows, and buffers off a word boundary.
+fn dsp_layer_equals_portable_layer() -> Outcome {
+    let mut rng = Xorshift(0x2545_F491);
+    let mut layer = Layer {
+        rows: [[0; PACK_LANES]; TEST_ROWS * UNROLLED],
+        acts: [[0; PACK_LANES]; UNROLLED + 1],
+    };
+    let (mut cases, mut interpolated, mut saturated) = (0u32, 0u32, 0u32);
+    for groups in 1..=UNROLLED {
+        for shift in 0..=MAX_WEIGHT_SHIFT {
+            for trial in 0..12u32 {
+                // Trials 0 and 1: every weight and activation at an extreme (sums far
+                // outside i32), then all of the other sign; the rest random.
+                let extreme = |t: u32, i: usize| match t {
+                    0 => i16::MIN,
+                    _ => {
+                        if i % 3 == 0 {
+                            i16::MIN
+                        } else {
+                            i16::MAX
+                        }
+                    }
+                };
+                let drop = trial % 16;
+                for (i, w) in layer.rows.as_flattened_mut().iter_mut().enumerate() {
+                    *w = if trial < 2 {
+                        extreme(trial, i)
+                    } else {
+                        rng.value(drop)
+                    };
+                }
+                for (i, a) in layer.acts.as_flattened_mut().iter_mut().enumerate() {
+                    *a = if trial < 2 {
+                        extreme(trial, i)
+                    } else {
+                        rng.value(drop)
+                    };
+                }
+                let mut prev = [0i16; TEST_ROWS];
+                for p in prev.iter_mut() {
+                    *p = if trial < 2 { i16::MIN } else { rng.value(drop) };
+                }
+                let rows = &layer.rows[..TEST_ROWS * groups];
+                let acts = &layer.acts[..groups];
+                let n_out = if trial == 3 { TEST_ROWS - 2 } else { TEST_ROWS };
+                let (mut fast, mut portable) = ([7i16; TEST_ROWS], [7i16; TEST_ROWS]);
+                DspLayer.layer(rows, groups, acts, shift, &prev, &mut fast[..n_out]);
+                PortableLayer.layer(rows, groups, acts, shift, &prev, &mut portable[..n_out]);
+                ensure_eq!(
+                    (groups, shift, trial, fast),
+                    (groups, shift, trial, portable)
+                );
+                if (9..=14).contains(&shift) {
+                    interpolated += fast.iter().filter(|y| y.abs() < ACT_ONE).count() as u32;
+                    saturated += fast.iter().filter(|y| y.abs() == ACT_ONE).count() as u32;
+                }
+                // The same activations one i16 further on: off a word boundary.
+                let (shifted, _) = layer.acts.as_flattened()[1..].as_chunks::<PACK_LANES>();
+                let acts = &shifted[..groups];
+                DspLayer.layer(rows, groups, acts, shift, &prev, &mut fast);
+                PortableLayer.layer(rows, groups, acts, shift, &prev, &mut portable);
+                ensure_eq!(
+                    (groups, shift, trial, fast),
+                    (groups, shift, trial, portable)
+                );
+                cases += 2;
+            }
+        }
+    }
+    ensure_eq!(
+        cases,
+        (UNROLLED as u32) * (u32::from(MAX_WEIGHT_SHIFT) + 1) * 24
+    );
+    // The kernel's shifts saw both of its tanh paths, many times.
+    defmt::info!(
+        "kernel outputs: {=u32} interpolated, {=u32} saturated",
+        interpolated,
+        saturated
+    );
+    ensure!(interpolated > 2000 && saturated > 2000);
     Ok(())
 }

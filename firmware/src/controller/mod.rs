@@ -59,6 +59,7 @@
 //! copied into shared's packed layout ([`MAX_PACKED_GROUPS`]), which the tick's network
 //! step reads, with the network state ([`NetState`]) kept in the active model.
 pub mod compat;
+pub mod dsp;
 mod faults;
 pub mod ports;
 pub mod safety;
@@ -87,6 +88,7 @@ use myogrip_shared::protocol::{
     Message, ModelSlot, Node, NodeState, PROTOCOL_VERSION,
 };
 
+use dsp::DspLayer;
 use safety::Debounce;
 use slots::SlotHeader;
 
@@ -150,6 +152,10 @@ impl BootReport {
         }
     }
 }
+
+/// Packed weights on a word boundary, as the network kernel's `LDM` needs ([`dsp`]).
+#[repr(C, align(4))]
+struct PackedWeights([[i16; PACK_LANES]; MAX_PACKED_GROUPS]);
 
 /// The model that runs, with its decoded parameters and runtime state.
 #[derive(Clone, Debug)]
@@ -224,7 +230,7 @@ pub struct Controller<B: CanBus, F, W> {
     buf: [u8; MAX_ACTIVE_IMAGE_BYTES],
     /// The active model's weights, packed (outside `Active` so that activating packs in
     /// place instead of moving 5.3 KiB through the stack).
-    packed: [[i16; PACK_LANES]; MAX_PACKED_GROUPS],
+    packed: PackedWeights,
     active: Option<Active>,
     boot: BootReport,
     /// Highest slot sequence seen on flash (a new image gets one more).
@@ -275,7 +281,7 @@ where
             config,
             geometry,
             buf: [0xFF; MAX_ACTIVE_IMAGE_BYTES],
-            packed: [[0; PACK_LANES]; MAX_PACKED_GROUPS],
+            packed: PackedWeights([[0; PACK_LANES]; MAX_PACKED_GROUPS]),
             active: None,
             boot: BootReport {
                 a: SlotStatus::NotRead,
@@ -570,7 +576,10 @@ where
         }
         let n_inputs = channels + TOUCH_COUNT;
         let inputs = inputs.get(..n_inputs).unwrap_or_default();
-        let Ok(outputs) = a.net.step(&self.packed, &mut a.state, inputs) else {
+        let Ok(outputs) = a
+            .net
+            .step_with(&DspLayer, &self.packed.0, &mut a.state, inputs)
+        else {
             self.counters.network_errors = self.counters.network_errors.saturating_add(1);
             return self.targets;
         };
@@ -852,7 +861,7 @@ where
             .map_err(|_| SlotStatus::Incompatible(Incompatibility::Schedule))?;
         // Last of the checks: it writes the packed weights only once it cannot fail (every
         // model that fits the buffer fits `packed`), so a refusal keeps the running model.
-        let net = PackedNet::pack(model.topology, model.quant_weights(), &mut self.packed)
+        let net = PackedNet::pack(model.topology, model.quant_weights(), &mut self.packed.0)
             .map_err(|e| SlotStatus::ModelInvalid(ModelError::Network(e)))?;
         let period = model.control_period_us;
         self.active = Some(Active {

@@ -10,6 +10,9 @@ use crate::fixed::{ACT_FRAC_BITS, ACT_ONE};
 pub const PACK_LANES: usize = 8;
 /// Length of an activation buffer: `[hidden | 1.0 | inputs | padding]` at the maxima.
 const MAX_ACTS: usize = round_up(MAX_HIDDEN + 1 + MAX_INPUTS);
+/// The most groups a packed row has (a hidden row at the maxima): what a [`PackedLayer`]
+/// kernel must handle.
+pub const MAX_ROW_GROUPS: usize = MAX_ACTS / PACK_LANES;
 
 const fn round_up(len: usize) -> usize {
     len.div_ceil(PACK_LANES) * PACK_LANES
@@ -23,7 +26,11 @@ const fn round_up(len: usize) -> usize {
 /// and writes the new hidden states into the other, which the output layer then reads
 /// (new hidden states, bias input; its remaining entries meet zero weights). No state is
 /// copied. 2 · 160 + 32 bytes whatever the topology.
+///
+/// `repr(C, align(4))`: both buffers start on a word boundary (offsets 0 and 160), so a
+/// [`PackedLayer`] kernel may read them with word loads (Cortex-M4's `LDM` needs that).
 #[derive(Clone, Debug, PartialEq, Eq)]
+#[repr(C, align(4))]
 pub struct NetState {
     acts: [[i16; MAX_ACTS]; 2],
     /// Which buffer holds the current hidden states (0 or 1).
@@ -84,6 +91,18 @@ trait Rows {
     /// activation buffer `acts` (`[hidden | 1.0 | inputs | ..]` for the hidden layer,
     /// `[hidden | 1.0 | ..]` for the output layer).
     fn for_each_sum(&self, layer: Layer, acts: &[i16], each: impl FnMut(i64));
+
+    /// One layer of neurons: `out[i] = neuron(sum_i, prev[i], shift)` for its rows in
+    /// order (as many as `prev` and `out` hold).
+    #[inline]
+    fn neurons(&self, layer: Layer, acts: &[i16], shift: u8, prev: &[i16], out: &mut [i16]) {
+        let mut targets = out.iter_mut().zip(prev);
+        self.for_each_sum(layer, acts, |sum| {
+            if let Some((new, &previous)) = targets.next() {
+                *new = neuron(sum, previous, shift);
+            }
+        });
+    }
 }
 
 /// Rows as the model file stores them: LE `i16`, hidden `[inputs, hidden, bias]`, output
@@ -128,23 +147,83 @@ fn dot_le(weights: &[u8], activations: &[i16]) -> i64 {
     sum
 }
 
+/// One layer of a packed step, the inner loop of [`PackedNet::step_with`]: a target may
+/// run it with a faster kernel of its own (the firmware's Cortex-M4 one) that writes the
+/// same bits; [`PortableLayer`] is this crate's, which [`PackedNet::step`] uses.
+pub trait PackedLayer {
+    /// For every row `i` of `rows.chunks_exact(groups)` with `i < prev.len()` and
+    /// `i < out.len()`, in order: `out[i] = tanh(prev[i] + Σ w·a)`, exactly as
+    /// [`PortableLayer`] computes it (`shift` is the layer's weight shift, the row sum runs
+    /// over the groups the row and `acts` both have). The step passes `1 ≤ groups ≤`
+    /// [`MAX_ROW_GROUPS`], `acts` `groups` long (shorter only for a topology no model can
+    /// have), `prev` and `out` as long as the layer and a validated shift.
+    fn layer(
+        &self,
+        rows: &[[i16; PACK_LANES]],
+        groups: usize,
+        acts: &[[i16; PACK_LANES]],
+        shift: u8,
+        prev: &[i16],
+        out: &mut [i16],
+    );
+}
+
+/// The layer in portable Rust: [`dot_packed`] per row, then the neuron (own state at the
+/// sum's scale, tanh).
+#[derive(Clone, Copy, Debug, Default)]
+pub struct PortableLayer;
+
+impl PackedLayer for PortableLayer {
+    #[inline]
+    fn layer(
+        &self,
+        rows: &[[i16; PACK_LANES]],
+        groups: usize,
+        acts: &[[i16; PACK_LANES]],
+        shift: u8,
+        prev: &[i16],
+        out: &mut [i16],
+    ) {
+        if groups == 0 {
+            return;
+        }
+        for ((row, new), &previous) in rows.chunks_exact(groups).zip(out).zip(prev) {
+            *new = neuron(dot_packed(row, acts), previous, shift);
+        }
+    }
+}
+
 /// Rows in the packed layout ([`PackedNet`]): each a whole number of groups.
-struct PackedRows<'a> {
+struct PackedRows<'a, K> {
+    kernel: &'a K,
     hidden: &'a [[i16; PACK_LANES]],
     output: &'a [[i16; PACK_LANES]],
     hidden_groups: usize,
     output_groups: usize,
 }
 
-impl Rows for PackedRows<'_> {
+impl<K: PackedLayer> PackedRows<'_, K> {
+    /// A layer's rows, group count and its activations as groups.
     #[inline]
-    fn for_each_sum(&self, layer: Layer, acts: &[i16], mut each: impl FnMut(i64)) {
+    fn layer<'b>(
+        &self,
+        layer: Layer,
+        acts: &'b [i16],
+    ) -> (&[[i16; PACK_LANES]], usize, &'b [[i16; PACK_LANES]]) {
         let (rows, groups) = match layer {
             Layer::Hidden => (self.hidden, self.hidden_groups),
             Layer::Output => (self.output, self.output_groups),
         };
         let (acts, _) = acts.as_chunks::<PACK_LANES>();
-        let acts = acts.get(..groups).unwrap_or_default();
+        // Validated topologies fit the buffers; `get` keeps anything else panic-free.
+        (rows, groups, acts.get(..groups).unwrap_or_default())
+    }
+}
+
+impl<K: PackedLayer> Rows for PackedRows<'_, K> {
+    #[inline]
+    fn for_each_sum(&self, layer: Layer, acts: &[i16], mut each: impl FnMut(i64)) {
+        let (rows, groups, acts) = self.layer(layer, acts);
         if groups == 0 {
             return;
         }
@@ -152,9 +231,15 @@ impl Rows for PackedRows<'_> {
             each(dot_packed(row, acts));
         }
     }
+
+    #[inline]
+    fn neurons(&self, layer: Layer, acts: &[i16], shift: u8, prev: &[i16], out: &mut [i16]) {
+        let (rows, groups, acts) = self.layer(layer, acts);
+        self.kernel.layer(rows, groups, acts, shift, prev, out);
+    }
 }
 
-/// `Σ q·a` over packed groups, exact.
+/// `Σ q·a` over packed groups, exact (over the shorter of the two).
 ///
 /// Speed (Cortex-M4, measured by `cargo xtask fw bench`): LLVM's ARM "parallel DSP" pass
 /// turns each pair of adjacent `i16 × i16 → i64` terms into one 32-bit load of each operand
@@ -164,7 +249,7 @@ impl Rows for PackedRows<'_> {
 /// instruction) keeps the loop from being unrolled. Measured (fw bench): ≈ 15 instructions
 /// per 8 weights instead of 8 `LDRSH` pairs + 8 `SMLALBB` + the loop.
 #[inline]
-fn dot_packed(weights: &[[i16; PACK_LANES]], acts: &[[i16; PACK_LANES]]) -> i64 {
+pub fn dot_packed(weights: &[[i16; PACK_LANES]], acts: &[[i16; PACK_LANES]]) -> i64 {
     let mut sum = 0i64;
     for (w, a) in weights.iter().zip(acts) {
         #[cfg(target_arch = "arm")]
@@ -214,19 +299,18 @@ fn step_rows<'s, R: Rows>(
     }
     // Hidden neurons read the previous hidden states (`read`), write the new ones.
     let read = &*read;
-    let mut targets = write.iter_mut().zip(read.iter()).take(n_h);
-    rows.for_each_sum(Layer::Hidden, read, |sum| {
-        if let Some((new, &previous)) = targets.next() {
-            *new = neuron(sum, previous, hidden_shift);
-        }
-    });
-    // Output neurons read this step's hidden states.
-    let mut outputs = state.outputs.iter_mut().take(n_o);
-    rows.for_each_sum(Layer::Output, &*write, |sum| {
-        if let Some(out) = outputs.next() {
-            *out = neuron(sum, *out, output_shift);
-        }
-    });
+    let (previous, new) = (read.get(..n_h), write.get_mut(..n_h));
+    rows.neurons(
+        Layer::Hidden,
+        read,
+        hidden_shift,
+        previous.unwrap_or_default(),
+        new.unwrap_or_default(),
+    );
+    // Output neurons read this step's hidden states and their own previous states.
+    let previous = state.outputs;
+    let outputs = state.outputs.get_mut(..n_o).unwrap_or_default();
+    rows.neurons(Layer::Output, &*write, output_shift, &previous, outputs);
     state.current ^= 1;
     Ok(&state.outputs[..n_o.min(MAX_OUTPUTS)])
 }
@@ -336,6 +420,19 @@ impl PackedNet {
         state: &'s mut NetState,
         inputs: &[i16],
     ) -> Result<&'s [i16], NetworkError> {
+        self.step_with(&PortableLayer, weights, state, inputs)
+    }
+
+    /// [`PackedNet::step`] with the layers computed by `kernel` (same bits for any kernel
+    /// that keeps [`PackedLayer`]'s contract).
+    #[inline]
+    pub fn step_with<'s, K: PackedLayer>(
+        &self,
+        kernel: &K,
+        weights: &[[i16; PACK_LANES]],
+        state: &'s mut NetState,
+        inputs: &[i16],
+    ) -> Result<&'s [i16], NetworkError> {
         let t = self.topology;
         let groups = Self::groups(t);
         let weights = weights
@@ -347,6 +444,7 @@ impl PackedNet {
         let (hg, og) = Self::row_groups(t);
         let (hidden, output) = weights.split_at(usize::from(t.hidden) * hg);
         let rows = PackedRows {
+            kernel,
             hidden,
             output,
             hidden_groups: hg,

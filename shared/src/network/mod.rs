@@ -73,9 +73,13 @@ mod targets;
 mod tests;
 
 pub use error::{Layer, MAX_WEIGHT_SHIFT, NetworkError};
-pub use fixed_net::{NetState, NetworkQ, PACK_LANES, PackedNet};
+pub use fixed_net::{
+    MAX_ROW_GROUPS, NetState, NetworkQ, PACK_LANES, PackedLayer, PackedNet, PortableLayer,
+    dot_packed,
+};
 pub use quantize::{dequantize, dequantize_layer, quantize, quantize_layer};
 pub use reference::NetworkF32;
+pub use tanh::{TANH_TABLE, WORD_PATH_SHIFTS};
 pub use targets::{
     JOINT_RANGES_CENTIDEG, JointRangeCentideg, target_centideg, target_deg, targets_centideg,
     targets_deg,

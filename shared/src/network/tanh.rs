@@ -15,10 +15,11 @@
 //!   truncation ≤ 2^-23; measured max **1.03e-5 = 2^-16.6**, at x ≈ 0.677
 //!   where |tanh''| peaks (test `error_before_rounding_is_within_2_pow_minus_16`); the
 //!   requirement is 2^-16 = 1.53e-5. After rounding to Q2.14: ≤ 0.5 + 0.17 LSB.
-//! - Cost per neuron on Cortex-M4 (estimated from the operations, not yet measured on the
-//!   target): |acc|, one compare against the saturation limit, one shift to Q.23, two
-//!   `ldrh`, `sub`, `mla`, the rounding shift and a conditional negate: about 15
-//!   instructions, a few more for the 64-bit |acc| and shift.
+//! - Cost on Cortex-M4: layer shifts 9..=14 (the trainer's models: 14) take a 32-bit path
+//!   (the accumulator fits i32 unless it is saturated, the Q.23 input is one right shift,
+//!   the rounding folds into the interpolation): about 20 instructions a neuron, against
+//!   about 40 for the 64-bit path every other shift takes. Both give the same bits
+//!   (tested against each other).
 
 use crate::fixed::{ACT_FRAC_BITS, ACT_ONE};
 
@@ -33,8 +34,9 @@ const X_FRAC_BITS: u32 = STEP_BITS + 16;
 /// The largest accumulator scale callers pass (`14 + MAX_WEIGHT_SHIFT`).
 const MAX_FRAC_BITS: u32 = ACT_FRAC_BITS + super::MAX_WEIGHT_SHIFT as u32;
 
-/// `round(65536 · tanh(k / 128))`; see the module doc.
-pub(crate) static TANH_TABLE: [u16; TABLE_LEN] = build_table();
+/// `round(65536 · tanh(k / 128))`; see the module doc. Public for a target's own layer
+/// kernel ([`super::PackedLayer`]), which must interpolate in this very table.
+pub static TANH_TABLE: [u16; TABLE_LEN] = build_table();
 
 /// Compile-time table generator (f64 only at compile time, none at run time).
 const fn build_table() -> [u16; TABLE_LEN] {
@@ -106,6 +108,73 @@ pub(crate) fn tanh_magnitude_q32(magnitude: u64, frac_bits: u32) -> u64 {
 /// nearest with ties away from zero.
 #[inline]
 pub(crate) fn tanh_act(acc: i64, frac_bits: u32) -> i16 {
+    if (WORD_MIN_FRAC_BITS..=WORD_MAX_FRAC_BITS).contains(&frac_bits) {
+        tanh_act_word(acc, frac_bits - X_FRAC_BITS)
+    } else {
+        tanh_act_wide(acc, frac_bits)
+    }
+}
+
+/// The layer weight shifts whose neurons take the 32-bit path: for them `tanh_act` is
+/// `±ACT_ONE` if the accumulator does not fit i32 or `x23 = |acc| >> (shift - 9)` is at
+/// least `(TANH_TABLE.len() - 1) · 2^16`, else the interpolation of [`interpolate_q2_14`]
+/// at `x23`, negated for a negative accumulator (what a kernel may rely on).
+pub const WORD_PATH_SHIFTS: core::ops::RangeInclusive<u8> =
+    (WORD_MIN_FRAC_BITS - ACT_FRAC_BITS) as u8..=(WORD_MAX_FRAC_BITS - ACT_FRAC_BITS) as u8;
+
+/// The smallest scale of the 32-bit path: at `f ≥ 23` the Q.23 input is `|acc| >> (f - 23)`,
+/// a right shift only.
+const WORD_MIN_FRAC_BITS: u32 = X_FRAC_BITS;
+/// The largest scale of the 32-bit path: up to `f = 28` (shift 14) the saturation limit
+/// `LAST_INDEX · 2^(f-7) ≤ 798 · 2^21 < 2^31`, so an accumulator outside i32 is saturated.
+const WORD_MAX_FRAC_BITS: u32 = 28;
+const _: () = assert!(((LAST_INDEX as u64) << (WORD_MAX_FRAC_BITS - STEP_BITS)) < 1 << 31);
+/// The Q.23 input at and beyond which the result is exactly ±1.
+const X_LIMIT: u32 = (LAST_INDEX as u32) << 16;
+
+/// [`tanh_act_wide`] for `frac_bits = 23 + down`, `down ≤ 5`, in 32-bit arithmetic.
+///
+/// Same bits: `|acc| ≥ 2^31` is at or beyond the limit (above); below it the magnitude is
+/// `|acc as i32|` and `x23 = magnitude >> down` exactly, and `x23 ≥ X_LIMIT` iff
+/// `magnitude ≥ LAST_INDEX · 2^(f-7)` (the limit is a multiple of `2^down`). The
+/// interpolation and rounding then equal the wide path's (see [`interpolate_q2_14`]).
+#[inline]
+fn tanh_act_word(acc: i64, down: u32) -> i16 {
+    let low = acc as i32;
+    let x23 = if i64::from(low) == acc {
+        low.unsigned_abs() >> (down & 31)
+    } else {
+        X_LIMIT
+    };
+    let rounded = if x23 < X_LIMIT {
+        interpolate_q2_14(x23)
+    } else {
+        ACT_ONE
+    };
+    if acc < 0 { -rounded } else { rounded }
+}
+
+/// `tanh(x23 · 2^-23)` rounded to Q2.14, for `x23 < X_LIMIT`: the wide path's
+/// `(t0·2^16 + (t1-t0)·fraction + 2^17) >> 18` written as `(t0 + q) >> 2` with
+/// `q = ((t1-t0)·fraction + 2^17) >> 16`, which is the same floor (the low 16 bits dropped
+/// from `q` cannot carry into bit 18) and cannot overflow (`(t1-t0)·fraction < 2^26`).
+#[inline]
+fn interpolate_q2_14(x23: u32) -> i16 {
+    let index = (x23 >> 16) as usize;
+    let fraction = x23 & 0xFFFF;
+    let (t0, t1) = match TANH_TABLE.get(index..index + 2) {
+        Some(&[t0, t1]) => (u32::from(t0), u32::from(t1)),
+        _ => return ACT_ONE,
+    };
+    // The table is non-decreasing (tested): no underflow.
+    let q = ((t1 - t0) * fraction + (1 << 17)) >> 16;
+    // ≤ (65535 + 65536 · 2^-6 + 2) / 4 < 2^15.
+    ((t0 + q) >> 2) as i16
+}
+
+/// The general path (any scale): 64-bit magnitude, then [`tanh_magnitude_q32`].
+#[inline]
+fn tanh_act_wide(acc: i64, frac_bits: u32) -> i16 {
     let magnitude = tanh_magnitude_q32(acc.unsigned_abs(), frac_bits);
     // Q0.32 → Q2.14, `(m + 2^17) >> 18`, in u32 (magnitude ≤ 2^32; only 2^32 itself, i.e.
     // ±1, misses u32): `((m >> 1) + 2^16) >> 17` is the same floor, since adding the
@@ -191,6 +260,50 @@ mod tests {
             let exact = libm::tanh(acc as f64 / libm::pow(2.0, f64::from(f))) * 16384.0;
             // Half an output LSB from rounding plus 2^-16 (a quarter LSB) of approximation.
             assert!((f64::from(y) - exact).abs() <= 0.75, "acc {acc} f {f}");
+        }
+    }
+
+    /// The 32-bit path against the general one: every scale it takes, edges of i32 and
+    /// of the saturation limit, every table index at many fractions, random accumulators.
+    #[test]
+    fn word_path_equals_wide_path() {
+        let mut rng = ChaCha8Rng::seed_from_u64(9);
+        for f in WORD_MIN_FRAC_BITS..=WORD_MAX_FRAC_BITS {
+            let down = f - X_FRAC_BITS;
+            let limit = i64::from(X_LIMIT) << down;
+            let check = |acc: i64| {
+                assert_eq!(
+                    tanh_act_word(acc, down),
+                    tanh_act_wide(acc, f),
+                    "acc {acc} f {f}"
+                );
+                assert_eq!(tanh_act(acc, f), tanh_act_wide(acc, f), "acc {acc} f {f}");
+            };
+            for edge in [0, limit, 1 << 31, 1 << 32, 1 << 40, i64::MAX] {
+                for d in -3..=3 {
+                    check(edge.saturating_add(d));
+                    check(-edge.saturating_add(d));
+                }
+            }
+            check(i64::MIN);
+            for index in 0..LAST_INDEX as i64 {
+                for fraction in [0, 1, 2, 3, 0x7FFF, 0x8000, 0xFFFD, 0xFFFE, 0xFFFF] {
+                    let x23 = index << 16 | fraction;
+                    for low in [0, (1 << down) - 1] {
+                        check((x23 << down) + low);
+                        check(-((x23 << down) + low));
+                    }
+                }
+            }
+            for _ in 0..200_000 {
+                let acc = rng.random_range(-(limit + limit / 8)..=limit + limit / 8);
+                check(acc);
+            }
+        }
+        // Every Q.23 input below the limit (f = 23, down = 0), strided over the fraction.
+        for x23 in (0..X_LIMIT).step_by(13) {
+            let acc = i64::from(x23);
+            assert_eq!(tanh_act_word(acc, 0), tanh_act_wide(acc, 23), "x23 {x23}");
         }
     }
 

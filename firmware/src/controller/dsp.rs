@@ -1,0 +1,178 @@
+//! The network's layers on Cortex-M4: a faster implementation of shared's
+//! [`PackedLayer`] contract (row sums, own state, tanh), behind a safe API.
+//!
+//! One `asm!` block runs a whole layer. Per group of 8 weights: one `LDM` of 4 activation
+//! words, one `LDM` of 4 weight words and four `SMLALD`s (two exact 16 × 16 → 64-bit MACs
+//! each), 6 instructions, where LLVM's loop over [`myogrip_shared::network::dot_packed`]
+//! takes about 16. A row is one straight run of [`UNROLLED`] such blocks entered part-way
+//! (`add pc`) so that exactly its groups run, with no loop counter: the blocks need every
+//! register the inline assembler lends, so the layer's parameters live in a 40-byte frame
+//! on the stack and come back with one `LDM`. Then shared's neuron for shifts in
+//! [`WORD_PATH_SHIFTS`] (the trainer's models have 14): the own state enters the sum as
+//! `prev · 2^shift` (`SMULL`), and tanh is shared's 32-bit path — `±1` if the sum does not
+//! fit i32 or `x23 = |sum| >> (shift - 9)` reaches the table's end, else the interpolation
+//! `(t0 + (((t1 - t0) · (x23 & 0xFFFF) + 2^17) >> 16)) >> 2` in [`TANH_TABLE`], negated
+//! for a negative sum. About 29 + 6 · groups instructions a neuron, against about
+//! 60 + 6 · groups for Rust around a dot-product kernel (fw bench).
+//!
+//! The sums are exact i64 (`|Σ| < 2^40`, shared's `neuron`), so the order of the terms
+//! cannot change a bit; the on-target test `dsp_layer_equals_portable_layer`
+//! (qemu_vectors) checks every group count and shift against [`PortableLayer`].
+//!
+//! Elsewhere (the host; other shifts; rows of more than [`UNROLLED`] groups, which shared
+//! never makes; buffers off a word boundary, which `LDM` cannot read) it is
+//! [`PortableLayer`].
+
+use myogrip_shared::network::{
+    MAX_ROW_GROUPS, PACK_LANES, PackedLayer, PortableLayer, TANH_TABLE, WORD_PATH_SHIFTS,
+};
+
+/// Groups the straight-line kernel holds: every row shared can produce.
+pub const UNROLLED: usize = 10;
+const _: () = assert!(UNROLLED >= MAX_ROW_GROUPS);
+
+/// The controller's layer kernel (see the module docs).
+#[derive(Clone, Copy, Debug, Default)]
+pub struct DspLayer;
+
+impl PackedLayer for DspLayer {
+    #[inline]
+    fn layer(
+        &self,
+        rows: &[[i16; PACK_LANES]],
+        groups: usize,
+        acts: &[[i16; PACK_LANES]],
+        shift: u8,
+        prev: &[i16],
+        out: &mut [i16],
+    ) {
+        #[cfg(target_arch = "arm")]
+        {
+            let word_aligned = |p: *const [i16; PACK_LANES]| (p as usize).is_multiple_of(4);
+            if WORD_PATH_SHIFTS.contains(&shift)
+                && (1..=UNROLLED).contains(&groups)
+                && acts.len() >= groups
+                && word_aligned(rows.as_ptr())
+                && word_aligned(acts.as_ptr())
+            {
+                let n = (rows.len() / groups).min(prev.len()).min(out.len());
+                if n > 0 {
+                    arm::layer(rows, groups, acts, shift, &prev[..n], &mut out[..n]);
+                }
+                return;
+            }
+        }
+        PortableLayer.layer(rows, groups, acts, shift, prev, out);
+    }
+}
+
+#[cfg(target_arch = "arm")]
+mod arm {
+    use super::{PACK_LANES, TANH_TABLE, UNROLLED};
+
+    /// Bytes of code per group: two 32-bit `LDM`s and four 32-bit `SMLALD`s.
+    const BLOCK_BYTES: usize = 24;
+
+    /// The kernel proper. The caller checked: `shift` in `WORD_PATH_SHIFTS` (9..=14),
+    /// `1 ≤ groups ≤ UNROLLED`, `acts.len() ≥ groups`, `rows` and `acts` on a word
+    /// boundary, `1 ≤ prev.len() == out.len() ≤ rows.len() / groups`.
+    #[inline(always)]
+    pub(super) fn layer(
+        rows: &[[i16; PACK_LANES]],
+        groups: usize,
+        acts: &[[i16; PACK_LANES]],
+        shift: u8,
+        prev: &[i16],
+        out: &mut [i16],
+    ) {
+        // Where to enter the blocks: past the first `UNROLLED - groups`.
+        let skip = (UNROLLED - groups) * BLOCK_BYTES;
+        let scale = 1u32 << (shift & 31);
+        let down = u32::from(shift).wrapping_sub(9);
+        // `out[i]` is stored at the advanced `prev` pointer (`&prev[i + 1]`) plus this.
+        let delta = (out.as_mut_ptr() as usize)
+            .wrapping_sub(prev.as_ptr() as usize)
+            .wrapping_sub(2);
+        let end = prev.as_ptr_range().end;
+        let limit = ((TANH_TABLE.len() - 1) << 16) as u32;
+        // SAFETY: reads `groups` groups of `acts` per row (it has at least that many),
+        // `groups` groups of `rows` per row for `prev.len() ≤ rows.len() / groups` rows,
+        // `prev[..]`, and the table at `x23 >> 16` and one past it, where
+        // `x23 < limit = (len - 1) << 16` keeps both inside; `LDM` gets the word alignment
+        // the caller checked (a group is 16 bytes, so every row keeps it). Writes `out[i]`
+        // for each row `i < prev.len() == out.len()` (`prev` and `out` cannot overlap: one
+        // is borrowed shared, the other exclusively). `add pc, r0` jumps forward within
+        // the blocks only (pc reads as the `add`'s address plus 4: the first block, after
+        // the 16-bit `nop`); the 40-byte frame pushed at the start is popped at the end;
+        // every register written is an operand or a clobber; no call.
+        unsafe {
+            core::arch::asm!(
+                // Frame: [sp] skip, +4 prev pointer, +8 2^shift, +12 acts, +16 down,
+                // +20 table, +24 delta, +28 end, +32 limit, +36 out (unused).
+                "push {{r0, r1, r2, r3, r4, r5, r8, r9, r10, r12}}",
+                "2:",
+                "ldm.w sp, {{r0, r1, r2, r12}}",
+                "ldrsh r3, [r1], #2",
+                "str r1, [sp, #4]",
+                // The own state at the sum's scale starts the sum.
+                "smull r10, r11, r3, r2",
+                "add pc, r0",
+                "nop",
+                ".rept {unrolled}",
+                "ldm.w r12!, {{r0, r1, r2, r3}}",
+                "ldm.w lr!, {{r4, r5, r8, r9}}",
+                "smlald r10, r11, r0, r4",
+                "smlald r10, r11, r1, r5",
+                "smlald r10, r11, r2, r8",
+                "smlald r10, r11, r3, r9",
+                ".endr",
+                // r1 next prev pointer, r4 down, r5 table, r8 delta, r9 end, r12 limit.
+                "ldm.w sp, {{r0, r1, r2, r3, r4, r5, r8, r9, r12}}",
+                // Outside i32: saturated.
+                "teq r11, r10, asr #31",
+                "bne 4f",
+                "eor r0, r10, r10, asr #31",
+                "sub r0, r0, r10, asr #31",
+                "lsr r0, r0, r4",
+                "cmp r0, r12",
+                "bhs 4f",
+                "lsr r2, r0, #16",
+                "add r2, r5, r2, lsl #1",
+                "ldrh r3, [r2, #2]",
+                "ldrh r2, [r2]",
+                "uxth r0, r0",
+                "sub r3, r3, r2",
+                "mul r0, r3, r0",
+                "add r0, r0, #0x20000",
+                "add r0, r2, r0, lsr #16",
+                "lsr r0, r0, #2",
+                // The sign of the sum.
+                "3:",
+                "eor r0, r0, r11, asr #31",
+                "sub r0, r0, r11, asr #31",
+                "strh r0, [r1, r8]",
+                "cmp r1, r9",
+                "bne 2b",
+                "b 5f",
+                "4:",
+                "mov r0, #0x4000",
+                "b 3b",
+                "5:",
+                "add sp, #40",
+                unrolled = const UNROLLED,
+                inout("r0") skip => _,
+                inout("r1") prev.as_ptr() => _,
+                inout("r2") scale => _,
+                inout("r3") acts.as_ptr() => _,
+                inout("r4") down => _,
+                inout("r5") TANH_TABLE.as_ptr() => _,
+                inout("r8") delta => _,
+                inout("r9") end => _,
+                inout("r10") limit => _,
+                out("r11") _,
+                inout("r12") out.as_mut_ptr() => _,
+                inout("lr") rows.as_ptr() => _,
+            );
+        }
+    }
+}
