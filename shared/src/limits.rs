@@ -13,15 +13,31 @@ pub const MAX_TARGET_RATE_CDEG_PER_S: u32 = 100_000;
 /// Every target into its joint's range (shared's joint table).
 #[inline]
 pub fn clamp_targets(targets: &mut [i16; JOINT_COUNT]) {
-    for (t, r) in targets.iter_mut().zip(&JOINT_RANGES_CENTIDEG) {
-        *t = clamp_one(*t, *r);
+    for (t, &(low, high)) in targets.iter_mut().zip(&BOUNDS) {
+        // `clamp` with `low ≤ high` (BOUNDS): max then min, without clamp's check.
+        *t = (*t).max(low).min(high);
     }
 }
 
-#[inline]
-fn clamp_one(value: i16, range: JointRangeCentideg) -> i16 {
-    value.clamp(range.min.min(range.max), range.max.max(range.min))
+/// `(low, high)` of a range given either way round.
+const fn bounds(range: JointRangeCentideg) -> (i16, i16) {
+    if range.min <= range.max {
+        (range.min, range.max)
+    } else {
+        (range.max, range.min)
+    }
 }
+
+/// [`bounds`] of every joint, worked out at compile time rather than per tick.
+const BOUNDS: [(i16, i16); JOINT_COUNT] = {
+    let mut out = [(0, 0); JOINT_COUNT];
+    let mut i = 0;
+    while i < JOINT_COUNT {
+        out[i] = bounds(JOINT_RANGES_CENTIDEG[i]);
+        i += 1;
+    }
+    out
+};
 
 /// Moves each of `previous` toward `wanted` by at most `max_step` centidegrees, then into
 /// the joint's range. Exact i32 arithmetic: `|wanted − previous| ≤ 65535`.
@@ -35,9 +51,12 @@ pub fn rate_limit(
     let mut out = [0i16; JOINT_COUNT];
     for i in 0..JOINT_COUNT {
         let (p, w) = (i32::from(previous[i]), i32::from(wanted[i]));
-        let moved = p + (w - p).clamp(-step, step);
+        // `clamp`s whose bounds are in order (`-step ≤ step`, BOUNDS) as max then min,
+        // without clamp's check.
+        let moved = p + (w - p).max(-step).min(step);
+        let (low, high) = BOUNDS[i];
         // Between p and w, both i16: fits.
-        out[i] = clamp_one(moved as i16, JOINT_RANGES_CENTIDEG[i]);
+        out[i] = moved.max(i32::from(low)).min(i32::from(high)) as i16;
     }
     out
 }
@@ -52,6 +71,15 @@ pub fn step_per_tick(rate_cdeg_per_s: u32, period_us: u32) -> u16 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn bounds_are_each_range_in_order() {
+        for (b, r) in BOUNDS.iter().zip(&JOINT_RANGES_CENTIDEG) {
+            assert_eq!(*b, (r.min.min(r.max), r.max.max(r.min)));
+        }
+        let reversed = JointRangeCentideg { min: 5, max: -5 };
+        assert_eq!(bounds(reversed), (-5, 5));
+    }
 
     #[test]
     fn rate_limit_moves_at_most_the_step_and_stays_in_range() {

@@ -6,7 +6,8 @@
 //! Kinds: 0 a sample (feature chain only), 1 a sample that completes a TEMG window,
 //! 2 a sample with a control tick (features + network + targets + frame packing + queue),
 //! then the parts alone: 3 `FeatureExtractor::push` (7 when it completes a window),
-//! 4 `PackedNet::step` (the controller's network step), 5 Eq. 19 targets and packing the four joint-target frames. The
+//! 4 `PackedNet::step_with` the controller's `DspLayer` kernel (its network step), 5 Eq. 19
+//! targets and packing the four joint-target frames. The
 //! host subtracts the markers' own cost, measured by kind 6 (an empty measurement).
 #![no_std]
 #![no_main]
@@ -15,11 +16,12 @@ use heapless::Vec;
 use myogrip_firmware::boards::qemu::adc::VectorAdc;
 use myogrip_firmware::boards::qemu::hand::ScriptedHand;
 use myogrip_firmware::boards::qemu::{self, QemuController, QemuFlash, boot, sample_time_us};
+use myogrip_firmware::controller::dsp::DspLayer;
 use myogrip_firmware::controller::ports::EmgAdc;
 use myogrip_shared::emg::FeatureExtractor;
 use myogrip_shared::joints::JOINT_COUNT;
 use myogrip_shared::model::Model;
-use myogrip_shared::network::{NetState, PACK_LANES, PackedNet, targets_centideg};
+use myogrip_shared::network::{NetState, PACK_LANES, PackedNet, Topology, targets_centideg};
 use myogrip_shared::protocol::{JointAngles, Message, RawFrame, encode_raw};
 
 const MODEL: &[u8] = include_bytes!("../../../shared/vectors/model.myogrip");
@@ -98,10 +100,12 @@ fn main() -> ! {
     let Ok(mut extractor) = FeatureExtractor::new(&model.features) else {
         qemu::exit(1)
     };
-    // The network as the controller runs it: packed weights in RAM.
-    let mut packed =
-        [[0i16; PACK_LANES]; PackedNet::groups(myogrip_shared::network::Topology::DEFAULT)];
-    let Ok(network) = PackedNet::pack(model.topology, model.quant_weights(), &mut packed) else {
+    // The network as the controller runs it: packed weights in RAM on a word boundary, the
+    // firmware's layer kernel.
+    #[repr(C, align(4))]
+    struct Packed([[i16; PACK_LANES]; PackedNet::groups(Topology::DEFAULT)]);
+    let mut packed = Packed([[0; PACK_LANES]; PackedNet::groups(Topology::DEFAULT)]);
+    let Ok(network) = PackedNet::pack(model.topology, model.quant_weights(), &mut packed.0) else {
         qemu::exit(1)
     };
     let mut state = NetState::new();
@@ -114,13 +118,15 @@ fn main() -> ! {
     let inputs = [1200i16, -300, 4000, 16384, 0, 0, 16384, 0];
     let mut outputs = [0i16; JOINT_COUNT];
     for _ in 0..PART_RUNS {
-        let ok = measured(|| match network.step(&packed, &mut state, &inputs) {
-            Ok(y) => {
-                outputs.copy_from_slice(y);
-                true
-            }
-            Err(_) => false,
-        });
+        let ok = measured(
+            || match network.step_with(&DspLayer, &packed.0, &mut state, &inputs) {
+                Ok(y) => {
+                    outputs.copy_from_slice(y);
+                    true
+                }
+                Err(_) => false,
+            },
+        );
         kinds.push(if ok { 4 } else { 255 }).ok();
     }
     let mut frames = [RawFrame::default(); 4];

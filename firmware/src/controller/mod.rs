@@ -81,7 +81,7 @@ use myogrip_shared::fixed::ACT_ONE;
 use myogrip_shared::joints::{JOINT_COUNT, TOUCH_COUNT};
 use myogrip_shared::model::{Model, ModelError};
 use myogrip_shared::network::{
-    MAX_HIDDEN, MAX_INPUTS, MAX_OUTPUTS, NetState, PACK_LANES, PackedNet, targets_centideg,
+    MAX_HIDDEN, MAX_OUTPUTS, NetState, NetworkError, PACK_LANES, PackedNet, targets_centideg,
 };
 use myogrip_shared::protocol::{
     self, ControllerHeartbeat, DETAIL_NONE, Fault, FaultReason, HEARTBEAT_PERIOD_MS, JointAngles,
@@ -204,17 +204,21 @@ impl EmgMonitor {
     /// Updates every channel; writes the EMG bits of `faults`.
     #[inline]
     fn check(&mut self, sums: &[u32], raw: &[i16], faults: &mut FaultSet) {
-        for (ch, &sum) in sums.iter().enumerate().take(MAX_CHANNELS) {
-            let x = i32::from(raw.get(ch).copied().unwrap_or(0));
-            let at_rail = x.abs() >= self.rail_counts;
+        // Copied out first: the loop writes the debouncers, so LLVM would reload them.
+        let (flat_below, rail) = (self.flat_below_q4, self.rail_counts);
+        let (flat_trip, saturated_trip, clear) = (self.flat_trip, self.saturated_trip, self.clear);
+        let debouncers = self.flat.iter_mut().zip(self.saturated.iter_mut());
+        // At most MAX_CHANNELS = 8 channels: `ch` fits u8.
+        for (ch, ((flat, saturated), &sum)) in (0u8..).zip(debouncers.zip(sums)) {
+            let x = i32::from(raw.get(usize::from(ch)).copied().unwrap_or(0));
+            let at_rail = x.abs() >= rail;
             // A channel stuck at a rail is quiet after the high-pass too: it is reported
             // as saturated, not as flat.
-            let quiet = sum < self.flat_below_q4 && !at_rail;
-            let flat = self.flat[ch].update(quiet, self.flat_trip, self.clear);
-            let sat = self.saturated[ch].update(at_rail, self.saturated_trip, self.clear);
-            // ch < MAX_CHANNELS = 8.
-            faults.set(ActiveFault::EmgFlat(ch as u8), flat);
-            faults.set(ActiveFault::EmgSaturated(ch as u8), sat);
+            let quiet = sum < flat_below && !at_rail;
+            let flat = flat.update(quiet, flat_trip, clear);
+            let sat = saturated.update(at_rail, saturated_trip, clear);
+            faults.set(ActiveFault::EmgFlat(ch), flat);
+            faults.set(ActiveFault::EmgSaturated(ch), sat);
         }
     }
 }
@@ -537,7 +541,10 @@ where
         let targets = self.next_targets(sample);
         self.targets = targets;
         for group in JointAngles::split(&targets) {
-            self.queue(&Message::JointTargets(group));
+            // Encoded here, where the message kind is known, so the encoder folds to it.
+            if let Some(frame) = protocol::encode::<B::Frame>(&Message::JointTargets(group)) {
+                self.queue_frame(frame);
+            }
         }
         self.flush();
     }
@@ -561,42 +568,57 @@ where
         if self.transfer.receiving() || faults.intersects(FaultSet::EMG) {
             return self.targets;
         }
+        // Inputs: the features (0 past the frame), then the touch bits; written straight
+        // into the network's input slots. A model whose input count differs is refused as
+        // the step would refuse it.
         let channels = a.channels;
-        let mut inputs = [0i16; MAX_INPUTS];
-        for (dst, src) in inputs.iter_mut().zip(a.extractor.latest_frame()) {
-            *dst = *src;
-        }
-        for (i, dst) in inputs
-            .iter_mut()
-            .skip(channels)
-            .take(TOUCH_COUNT)
-            .enumerate()
-        {
-            *dst = if self.touch >> i & 1 == 1 { ACT_ONE } else { 0 };
-        }
-        let n_inputs = channels + TOUCH_COUNT;
-        let inputs = inputs.get(..n_inputs).unwrap_or_default();
-        let Ok(outputs) = a
-            .net
-            .step_with(&DspLayer, &self.packed.0, &mut a.state, inputs)
-        else {
+        let frame = a.extractor.latest_frame();
+        let touch = self.touch;
+        let fill = |slots: &mut [i16]| {
+            let (features, touched) = slots.split_at_mut(channels.min(slots.len()));
+            for (i, slot) in features.iter_mut().enumerate() {
+                *slot = frame.get(i).copied().unwrap_or(0);
+            }
+            for (i, slot) in touched.iter_mut().enumerate() {
+                *slot = if touch >> i & 1 == 1 { ACT_ONE } else { 0 };
+            }
+        };
+        let step = if channels + TOUCH_COUNT == usize::from(a.net.topology().inputs) {
+            a.net
+                .step_with_inputs(&DspLayer, &self.packed.0, &mut a.state, fill)
+        } else {
+            Err(NetworkError::InputLengthMismatch {
+                expected: usize::from(a.net.topology().inputs),
+                actual: channels + TOUCH_COUNT,
+            })
+        };
+        let Ok(outputs) = step else {
             self.counters.network_errors = self.counters.network_errors.saturating_add(1);
             return self.targets;
         };
-        let mut y = [0i16; JOINT_COUNT];
-        for (dst, src) in y.iter_mut().zip(outputs) {
-            *dst = *src;
-        }
-        let wanted = targets_centideg(&y);
+        let wanted = match <&[i16; JOINT_COUNT]>::try_from(outputs) {
+            Ok(y) => targets_centideg(y),
+            Err(_) => {
+                let mut y = [0i16; JOINT_COUNT];
+                for (dst, src) in y.iter_mut().zip(outputs) {
+                    *dst = *src;
+                }
+                targets_centideg(&y)
+            }
+        };
         safety::rate_limit(&self.targets, &wanted, self.step_limit)
     }
 
     // ---- frames out ---------------------------------------------------------------------
 
     fn queue(&mut self, msg: &Message) {
-        let Some(frame) = protocol::encode::<B::Frame>(msg) else {
-            return;
-        };
+        if let Some(frame) = protocol::encode::<B::Frame>(msg) {
+            self.queue_frame(frame);
+        }
+    }
+
+    /// Appends `frame` to the transmit queue, dropping the oldest when it is full.
+    fn queue_frame(&mut self, frame: B::Frame) {
         if self.tx.is_full() {
             let _ = self.tx.pop_front();
             self.counters.tx_dropped = self.counters.tx_dropped.saturating_add(1);

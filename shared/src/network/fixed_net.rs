@@ -262,24 +262,21 @@ pub fn dot_packed(weights: &[[i16; PACK_LANES]], acts: &[[i16; PACK_LANES]]) -> 
 }
 
 /// One tick of Eq. 4 over any row storage: see [`NetState`] for the buffers.
+///
+/// `inputs` writes this step's inputs into the `t.inputs` slots it is given (all of them:
+/// they hold older values).
 fn step_rows<'s, R: Rows>(
     t: Topology,
     shifts: (u8, u8),
     rows: &R,
     state: &'s mut NetState,
-    inputs: &[i16],
-) -> Result<&'s [i16], NetworkError> {
+    inputs: impl FnOnce(&mut [i16]),
+) -> &'s [i16] {
     let (n_in, n_h, n_o) = (
         usize::from(t.inputs),
         usize::from(t.hidden),
         usize::from(t.outputs),
     );
-    if inputs.len() != n_in {
-        return Err(NetworkError::InputLengthMismatch {
-            expected: n_in,
-            actual: inputs.len(),
-        });
-    }
     let (hidden_shift, output_shift) = shifts;
     // Validated topologies fit the buffers; `get` keeps anything else panic-free.
     let (first, second) = state.acts.split_at_mut(1);
@@ -294,9 +291,7 @@ fn step_rows<'s, R: Rows>(
     if let Some(bias) = write.get_mut(n_h) {
         *bias = ACT_ONE;
     }
-    if let Some(dst) = read.get_mut(n_h + 1..n_h + 1 + n_in) {
-        dst.copy_from_slice(inputs);
-    }
+    inputs(read.get_mut(n_h + 1..n_h + 1 + n_in).unwrap_or_default());
     // Hidden neurons read the previous hidden states (`read`), write the new ones.
     let read = &*read;
     let (previous, new) = (read.get(..n_h), write.get_mut(..n_h));
@@ -312,7 +307,23 @@ fn step_rows<'s, R: Rows>(
     let outputs = state.outputs.get_mut(..n_o).unwrap_or_default();
     rows.neurons(Layer::Output, &*write, output_shift, &previous, outputs);
     state.current ^= 1;
-    Ok(&state.outputs[..n_o.min(MAX_OUTPUTS)])
+    &state.outputs[..n_o.min(MAX_OUTPUTS)]
+}
+
+/// The inputs' length check of the steps that take `inputs` as a slice, and the copy.
+fn check_inputs(t: Topology, inputs: &[i16]) -> Result<impl FnOnce(&mut [i16]) + '_, NetworkError> {
+    let n_in = usize::from(t.inputs);
+    if inputs.len() != n_in {
+        return Err(NetworkError::InputLengthMismatch {
+            expected: n_in,
+            actual: inputs.len(),
+        });
+    }
+    Ok(move |slots: &mut [i16]| {
+        if slots.len() == inputs.len() {
+            slots.copy_from_slice(inputs);
+        }
+    })
 }
 
 /// `tanh(y(t-1) + Σ w·a)` for one neuron from its exact row sum (bias included: its input
@@ -433,6 +444,35 @@ impl PackedNet {
         state: &'s mut NetState,
         inputs: &[i16],
     ) -> Result<&'s [i16], NetworkError> {
+        let rows = self.rows(kernel, weights)?;
+        let inputs = check_inputs(self.topology, inputs)?;
+        let shifts = (self.hidden_shift, self.output_shift);
+        Ok(step_rows(self.topology, shifts, &rows, state, inputs))
+    }
+
+    /// [`PackedNet::step_with`] with the inputs written in place: `inputs` gets this step's
+    /// `topology.inputs` input slots and must write every one (they hold older values);
+    /// saves copying them on a caller that builds them anyway.
+    #[inline]
+    pub fn step_with_inputs<'s, K: PackedLayer>(
+        &self,
+        kernel: &K,
+        weights: &[[i16; PACK_LANES]],
+        state: &'s mut NetState,
+        inputs: impl FnOnce(&mut [i16]),
+    ) -> Result<&'s [i16], NetworkError> {
+        let rows = self.rows(kernel, weights)?;
+        let shifts = (self.hidden_shift, self.output_shift);
+        Ok(step_rows(self.topology, shifts, &rows, state, inputs))
+    }
+
+    /// The layers of `weights`, checked to hold [`PackedNet::groups`].
+    #[inline]
+    fn rows<'w, K>(
+        &self,
+        kernel: &'w K,
+        weights: &'w [[i16; PACK_LANES]],
+    ) -> Result<PackedRows<'w, K>, NetworkError> {
         let t = self.topology;
         let groups = Self::groups(t);
         let weights = weights
@@ -443,20 +483,13 @@ impl PackedNet {
             })?;
         let (hg, og) = Self::row_groups(t);
         let (hidden, output) = weights.split_at(usize::from(t.hidden) * hg);
-        let rows = PackedRows {
+        Ok(PackedRows {
             kernel,
             hidden,
             output,
             hidden_groups: hg,
             output_groups: og,
-        };
-        step_rows(
-            t,
-            (self.hidden_shift, self.output_shift),
-            &rows,
-            state,
-            inputs,
-        )
+        })
     }
 }
 
@@ -532,12 +565,14 @@ impl<'a> NetworkQ<'a> {
             hidden: self.hidden_weights,
             output: self.output_weights,
         };
-        step_rows(
+        let inputs = check_inputs(self.topology, inputs)?;
+        let shifts = (self.hidden_shift, self.output_shift);
+        Ok(step_rows(
             self.topology,
-            (self.hidden_shift, self.output_shift),
+            shifts,
             &rows,
             &mut self.state,
             inputs,
-        )
+        ))
     }
 }

@@ -48,20 +48,43 @@ const fn centideg(deg: f32) -> i16 {
 /// as for every joint in the table) and `max` exactly. Always within `[min, max]`.
 pub fn target_centideg(range: JointRangeCentideg, y: i16) -> i16 {
     let (low, high) = (range.min.min(range.max), range.max.max(range.min));
-    let u = i32::from(y.clamp(-ACT_ONE, ACT_ONE)) + i32::from(ACT_ONE); // 0..=32768
     let span = i32::from(range.max) - i32::from(range.min); // |span| ≤ 65535
-    // |u · span| ≤ 32768 · 65535 = 2147450880 and + 16384 stays below i32::MAX.
-    let offset = (u * span + (1 << 14)) >> 15;
-    let target = (i32::from(range.min) + offset).clamp(i32::from(low), i32::from(high));
+    let target = eq19(i32::from(range.min), span, y).clamp(i32::from(low), i32::from(high));
     // Within [low, high] ⊂ i16 after the clamp.
     target as i16
 }
 
+/// `min + round((y + 1)/2 · span)` before [`target_centideg`]'s final clamp.
+#[inline(always)]
+fn eq19(min: i32, span: i32, y: i16) -> i32 {
+    let u = i32::from(y.clamp(-ACT_ONE, ACT_ONE)) + i32::from(ACT_ONE); // 0..=32768
+    // |u · span| ≤ 32768 · 65535 = 2147450880 and + 16384 stays below i32::MAX.
+    let offset = (u * span + (1 << 14)) >> 15;
+    min + offset
+}
+
+/// `(min, span)` of every joint of [`JOINT_RANGES_CENTIDEG`]. Building it fails at compile
+/// time unless every range has `min ≤ max`: then `0 ≤ offset ≤ span` (`u ≤ 32768` gives
+/// `offset ≤ (32768 · span + 2^14) >> 15 = span`), so [`target_centideg`]'s final clamp
+/// never binds and [`targets_centideg`] leaves it out.
+const EQ19_JOINTS: [(i32, i32); JOINT_COUNT] = {
+    let mut joints = [(0, 0); JOINT_COUNT];
+    let mut i = 0;
+    while i < JOINT_COUNT {
+        let r = JOINT_RANGES_CENTIDEG[i];
+        assert!(r.min <= r.max, "a joint range is reversed");
+        joints[i] = (r.min as i32, r.max as i32 - r.min as i32);
+        i += 1;
+    }
+    joints
+};
+
 /// [`target_centideg`] for every joint of [`JOINTS`], in joint order.
 pub fn targets_centideg(outputs: &[i16; JOINT_COUNT]) -> [i16; JOINT_COUNT] {
     let mut targets = [0; JOINT_COUNT];
-    for ((target, &y), &range) in targets.iter_mut().zip(outputs).zip(&JOINT_RANGES_CENTIDEG) {
-        *target = target_centideg(range, y);
+    for ((target, &y), &(min, span)) in targets.iter_mut().zip(outputs).zip(&EQ19_JOINTS) {
+        // In [min, max] ⊂ i16 (see EQ19_JOINTS).
+        *target = eq19(min, span, y) as i16;
     }
     targets
 }
@@ -157,6 +180,16 @@ mod tests {
                 );
                 assert!(fixed >= last);
                 last = fixed;
+            }
+        }
+    }
+
+    #[test]
+    fn targets_of_the_joint_table_equal_target_centideg_for_every_output() {
+        for y in i16::MIN..=i16::MAX {
+            let targets = targets_centideg(&[y; JOINT_COUNT]);
+            for (i, &range) in JOINT_RANGES_CENTIDEG.iter().enumerate() {
+                assert_eq!(targets[i], target_centideg(range, y), "joint {i} y {y}");
             }
         }
     }

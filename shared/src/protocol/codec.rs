@@ -46,10 +46,16 @@ pub fn encode_raw(msg: &Message) -> RawFrame {
 
 /// The frame for `msg` in any `embedded_can` frame type; `None` only if `F::new` refuses
 /// a base-ID data frame of ≤ 8 bytes, which no conforming frame type does.
+#[inline]
 pub fn encode<F: Frame>(msg: &Message) -> Option<F> {
-    let raw = encode_raw(msg);
-    let id = StandardId::new(msg.id())?;
-    F::new(id, raw.data())
+    let layout = msg.layout();
+    let payload = encode_payload(msg).to_le_bytes();
+    let id = StandardId::new(layout.id)?;
+    // DLC ≤ 8 for every layout (checked by a test), so `get` always succeeds.
+    F::new(
+        id,
+        payload.get(..usize::from(layout.dlc)).unwrap_or(&payload),
+    )
 }
 
 /// Decodes any `embedded_can` frame.
@@ -259,6 +265,7 @@ fn decode_payload(layout: &'static FrameLayout, payload: u64) -> Result<Message,
 }
 
 /// The little-endian payload of `msg` as one `u64` (bytes past the DLC are 0).
+#[inline]
 fn encode_payload(msg: &Message) -> u64 {
     let fault = |f: &Fault| {
         use fields::fault::*;

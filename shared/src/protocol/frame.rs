@@ -47,10 +47,17 @@ impl RawFrame {
 impl Frame for RawFrame {
     fn new(id: impl Into<Id>, data: &[u8]) -> Option<Self> {
         let dlc = u8::try_from(data.len()).ok().filter(|&n| n <= 8)?;
-        let mut bytes = [0u8; 8];
-        for (dst, src) in bytes.iter_mut().zip(data) {
-            *dst = *src;
-        }
+        // Eight bytes (most frames) as one fixed-size copy; shorter ones byte by byte.
+        let bytes = match <[u8; 8]>::try_from(data) {
+            Ok(full) => full,
+            Err(_) => {
+                let mut bytes = [0u8; 8];
+                for (dst, src) in bytes.iter_mut().zip(data) {
+                    *dst = *src;
+                }
+                bytes
+            }
+        };
         Some(RawFrame {
             id: id.into(),
             remote: false,
