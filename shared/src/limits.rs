@@ -2,7 +2,7 @@
 //! every tick's targets and the trainer applies the same functions to every individual, so
 //! the targets a model was trained with are the targets it sends on the bus.
 use crate::joints::JOINT_COUNT;
-use crate::network::{JOINT_RANGES_CENTIDEG, JointRangeCentideg};
+use crate::network::{JOINT_RANGES_CENTIDEG, JointRangeCentideg, targets_centideg};
 
 /// Fastest a joint target may move, centidegrees per second (1000°/s, 10° per 10 ms tick).
 /// The motor law (SPEC Eq. 20, ωv = 2 s⁻¹) follows a target with a 0.5 s time constant, so
@@ -59,6 +59,17 @@ pub fn rate_limit(
         out[i] = moved.max(i32::from(low)).min(i32::from(high)) as i16;
     }
     out
+}
+
+/// What a tick sends for network outputs `outputs` (Q2.14): their Eq. 19 targets
+/// ([`targets_centideg`]), rate-limited from `previous` by `max_step` ([`rate_limit`]).
+#[inline]
+pub fn limited_targets(
+    previous: &[i16; JOINT_COUNT],
+    outputs: &[i16; JOINT_COUNT],
+    max_step: u16,
+) -> [i16; JOINT_COUNT] {
+    rate_limit(previous, &targets_centideg(outputs), max_step)
 }
 
 /// The per-tick target step for a rate in cdeg/s at a control period: `rate · period`,

@@ -11,7 +11,7 @@ use myogrip_firmware::boards::qemu::hand::ScriptedHand;
 use myogrip_firmware::boards::qemu::harness::{self, Outcome, Test};
 use myogrip_firmware::boards::qemu::{DEVICE, QemuFlash, boot_with, sample_time_us};
 use myogrip_firmware::controller::DeviceConfig;
-use myogrip_firmware::controller::dsp::{DspLayer, UNROLLED};
+use myogrip_firmware::controller::dsp::{DspLayer, UNROLLED, WordAligned, limited_targets};
 use myogrip_firmware::{ensure, ensure_eq, ensure_ok};
 use myogrip_shared::emg::{FeatureExtractor, TickSchedule};
 use myogrip_shared::fixed::ACT_ONE;
@@ -67,6 +67,10 @@ fn main() -> ! {
             Test {
                 name: "dsp_layer_equals_portable_layer",
                 run: dsp_layer_equals_portable_layer,
+            },
+            Test {
+                name: "dsp_targets_equal_shared_targets",
+                run: dsp_targets_equal_shared_targets,
             },
         ],
     )
@@ -417,5 +421,62 @@ fn dsp_layer_equals_portable_layer() -> Outcome {
         saturated
     );
     ensure!(interpolated > 2000 && saturated > 2000);
+    Ok(())
+}
+
+/// The controller's targets kernel (`limited_targets`: Eq. 19, rate limit and joint clamp
+/// on joint pairs in assembly) against shared's `limits::limited_targets`, bit for bit:
+/// every output value on every joint, previous targets in and far outside the joints'
+/// ranges, steps from 0 to 65535 (the kernel takes up to 32767), and arrays off a word
+/// boundary.
+fn dsp_targets_equal_shared_targets() -> Outcome {
+    use myogrip_shared::limits::limited_targets as shared_targets;
+    let mut rng = Xorshift(0x9E37_79B9);
+    let steps = [0u16, 1, 7, 1000, 16384, 32767, 32768, 65535];
+    let mut checked = 0u32;
+    // Every output value, on all joints at once, from random previous targets.
+    for y in i16::MIN..=i16::MAX {
+        let outputs = WordAligned([y; JOINT_COUNT]);
+        let mut previous = WordAligned([0i16; JOINT_COUNT]);
+        for p in previous.0.iter_mut() {
+            *p = rng.value(2);
+        }
+        let step = steps[(y as u16 % steps.len() as u16) as usize];
+        let fast = limited_targets(&previous.0, &outputs.0, step);
+        ensure_eq!(
+            (y, step, fast),
+            (y, step, shared_targets(&previous.0, &outputs.0, step))
+        );
+        checked += 1;
+    }
+    // Random outputs and previous targets, every step, then the same arrays shifted by
+    // one i16 (off a word boundary: shared's code).
+    for trial in 0..4000u32 {
+        #[repr(C, align(4))]
+        struct Buffers([i16; JOINT_COUNT + 1], [i16; JOINT_COUNT + 1]);
+        let mut b = Buffers([0; JOINT_COUNT + 1], [0; JOINT_COUNT + 1]);
+        for (o, p) in b.0.iter_mut().zip(b.1.iter_mut()) {
+            *o = rng.value(trial % 4);
+            *p = if trial % 3 == 0 {
+                rng.value(0)
+            } else {
+                rng.value(3)
+            };
+        }
+        let step = steps[trial as usize % steps.len()];
+        for offset in [0, 1] {
+            let outputs: &[i16; JOINT_COUNT] =
+                ensure_ok!(b.0[offset..][..JOINT_COUNT].try_into().ok());
+            let previous: &[i16; JOINT_COUNT] =
+                ensure_ok!(b.1[offset..][..JOINT_COUNT].try_into().ok());
+            let fast = limited_targets(previous, outputs, step);
+            ensure_eq!(
+                (trial, offset, fast),
+                (trial, offset, shared_targets(previous, outputs, step))
+            );
+            checked += 1;
+        }
+    }
+    ensure_eq!(checked, 65536 + 8000);
     Ok(())
 }

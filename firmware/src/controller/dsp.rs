@@ -1,5 +1,8 @@
-//! The network's layers on Cortex-M4: a faster implementation of shared's
-//! [`PackedLayer`] contract (row sums, own state, tanh), behind a safe API.
+//! Cortex-M4 kernels of two formulas shared defines, behind safe APIs: the network's layers
+//! ([`DspLayer`], shared's [`PackedLayer`] contract: row sums, own state, tanh) and a tick's
+//! targets ([`limited_targets`]: Eq. 19, rate limit, joint clamp).
+//!
+//! # The layer kernel
 //!
 //! One `asm!` block runs a whole layer. Per group of 8 weights: one `LDM` of 4 activation
 //! words, one `LDM` of 4 weight words and four `SMLALD`s (two exact 16 × 16 → 64-bit MACs
@@ -22,9 +25,32 @@
 //! Elsewhere (the host; other shifts; rows of more than [`UNROLLED`] groups, which shared
 //! never makes; buffers off a word boundary, which `LDM` cannot read) it is
 //! [`PortableLayer`].
+//!
+//! # The targets kernel
+//!
+//! Shared's `limits::limited_targets` two joints at a time, in the halfword lanes of the
+//! DSP extension: 19 instructions a pair, against about 40 a joint for the compiled Rust
+//! (fw bench). Per pair:
+//! - Eq. 19: `SSAT16 #15` clamps both outputs to `[-16384, 16383]`, which gives the same
+//!   target as shared's clamp to `[-16384, 16384]` for spans up to `2^14` (every joint's,
+//!   checked at compile time; shared's `EQ19_JOINTS` has the proof), then `SMLABB`/`SMLATT`
+//!   compute `(y·span + 2^14·(span + 1) + min·2^15)`, whose `>> 15` is
+//!   `min + ((y + 2^14)·span + 2^14) >> 15` exactly (`min·2^15` is a multiple of `2^15`),
+//!   and `PKHTB` packs the two targets;
+//! - the rate limit: `QSUB16` gives `target - previous` saturated to i16, which clamps to
+//!   `±max_step` the same as the exact difference for steps up to 32767 (larger ones take
+//!   shared's code); `SSUB16` + `SEL` pairs take the min and max (`SSUB16` sets the GE
+//!   flags from the exact difference); `SADD16` adds it back (exact: the sum lies between
+//!   the previous and the Eq. 19 target, both i16);
+//! - the joint clamp: `SSUB16` + `SEL` against the pair's bounds.
+//!
+//! The on-target test `dsp_targets_equal_shared_targets` (qemu_vectors) checks every output
+//! value on every joint against shared's.
 
+use myogrip_shared::joints::JOINT_COUNT;
 use myogrip_shared::network::{
-    MAX_ROW_GROUPS, PACK_LANES, PackedLayer, PortableLayer, TANH_TABLE, WORD_PATH_SHIFTS,
+    JOINT_RANGES_CENTIDEG, MAX_ROW_GROUPS, PACK_LANES, PackedLayer, PortableLayer, TANH_TABLE,
+    WORD_PATH_SHIFTS,
 };
 
 /// Groups the straight-line kernel holds: every row shared can produce.
@@ -66,9 +92,138 @@ impl PackedLayer for DspLayer {
     }
 }
 
+/// A value on a word boundary: the targets kernel reads and writes joint pairs as words.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+#[repr(C, align(4))]
+pub struct WordAligned<T>(pub T);
+
+/// Joint pairs of the targets kernel.
+const PAIRS: usize = JOINT_COUNT / 2;
+const _: () = assert!(JOINT_COUNT % 2 == 0);
+
+/// Two i16 as the halfwords of a word (the first in the low half, as `LDR` loads them).
+const fn halves(low: i32, high: i32) -> u32 {
+    (low as i16 as u16 as u32) | ((high as i16 as u16 as u32) << 16)
+}
+
+/// Eq. 19's addend `2^14 · (span + 1) + min · 2^15` (|·| < 2^30 for i16 ranges).
+const fn eq19_addend(min: i32, span: i32) -> u32 {
+    ((1 << 14) * (span + 1) + min * (1 << 15)) as u32
+}
+
+/// Per joint pair `(j, j + 1)`: `[span pair, Eq. 19 addend of j, of j + 1, min pair,
+/// max pair]` ([`eq19_addend`]). Building it fails at
+/// compile time unless every range has `0 ≤ max - min ≤ 2^14`.
+#[cfg_attr(not(target_arch = "arm"), allow(dead_code))]
+static TARGET_PAIRS: [[u32; 5]; PAIRS] = {
+    let mut pairs = [[0; 5]; PAIRS];
+    let mut k = 0;
+    while k < PAIRS {
+        let (a, b) = (
+            JOINT_RANGES_CENTIDEG[2 * k],
+            JOINT_RANGES_CENTIDEG[2 * k + 1],
+        );
+        let (min_a, max_a, min_b, max_b) = (a.min as i32, a.max as i32, b.min as i32, b.max as i32);
+        let (span_a, span_b) = (max_a - min_a, max_b - min_b);
+        assert!(0 <= span_a && span_a <= 1 << 14 && 0 <= span_b && span_b <= 1 << 14);
+        pairs[k] = [
+            halves(span_a, span_b),
+            eq19_addend(min_a, span_a),
+            eq19_addend(min_b, span_b),
+            halves(min_a, min_b),
+            halves(max_a, max_b),
+        ];
+        k += 1;
+    }
+    pairs
+};
+
+/// Shared's `limits::limited_targets(previous, outputs, max_step)` (Eq. 19 targets of the
+/// network outputs, rate-limited from `previous`, clamped into each joint's range), on the
+/// DSP kernel when `max_step ≤ 32767` and both arrays are on a word boundary (see the
+/// module docs), else shared's code.
+#[inline]
+pub fn limited_targets(
+    previous: &[i16; JOINT_COUNT],
+    outputs: &[i16; JOINT_COUNT],
+    max_step: u16,
+) -> [i16; JOINT_COUNT] {
+    #[cfg(target_arch = "arm")]
+    {
+        let word_aligned = |p: *const [i16; JOINT_COUNT]| (p as usize).is_multiple_of(4);
+        if max_step <= i16::MAX as u16 && word_aligned(previous) && word_aligned(outputs) {
+            return arm::limited_targets(previous, outputs, max_step);
+        }
+    }
+    myogrip_shared::limits::limited_targets(previous, outputs, max_step)
+}
+
 #[cfg(target_arch = "arm")]
 mod arm {
-    use super::{PACK_LANES, TANH_TABLE, UNROLLED};
+    use super::{
+        JOINT_COUNT, PACK_LANES, PAIRS, TANH_TABLE, TARGET_PAIRS, UNROLLED, WordAligned, halves,
+    };
+
+    /// The targets kernel; the caller checked `max_step ≤ 32767` and that both arrays are
+    /// on a word boundary.
+    #[inline(always)]
+    pub(super) fn limited_targets(
+        previous: &[i16; JOINT_COUNT],
+        outputs: &[i16; JOINT_COUNT],
+        max_step: u16,
+    ) -> [i16; JOINT_COUNT] {
+        let step = i32::from(max_step);
+        let mut out = WordAligned([0i16; JOINT_COUNT]);
+        // SAFETY: reads the PAIRS words of `outputs` and of `previous` (16 i16 each) and the
+        // PAIRS × 5 words of TARGET_PAIRS, writes the PAIRS words of `out`, all through
+        // post-incremented pointers, all on word boundaries (checked by the caller, by
+        // `WordAligned`, by the table's type); every register written is an operand or a
+        // clobber; no stack, no call. It sets the GE flags (and no others): not
+        // `preserves_flags`.
+        unsafe {
+            core::arch::asm!(
+                ".rept {pairs}",
+                "ldm r11!, {{r0, r1, r2, r3, r4}}",
+                "ldr r5, [r8], #4",
+                // Eq. 19.
+                "ssat16 r5, #15, r5",
+                "smlabb r1, r5, r0, r1",
+                "smlatt r2, r5, r0, r2",
+                "lsl r2, r2, #1",
+                "pkhtb r5, r2, r1, asr #15",
+                // The rate limit: previous + clamp(target - previous, ±step).
+                "ldr r0, [r9], #4",
+                "qsub16 r1, r5, r0",
+                "ssub16 r2, r1, r12",
+                "sel r1, r12, r1",
+                "ssub16 r2, r1, lr",
+                "sel r1, r1, lr",
+                "sadd16 r1, r0, r1",
+                // Into the joints' ranges.
+                "ssub16 r2, r1, r4",
+                "sel r1, r4, r1",
+                "ssub16 r2, r1, r3",
+                "sel r1, r1, r3",
+                "str r1, [r10], #4",
+                ".endr",
+                pairs = const PAIRS,
+                out("r0") _,
+                out("r1") _,
+                out("r2") _,
+                out("r3") _,
+                out("r4") _,
+                out("r5") _,
+                inout("r8") outputs.as_ptr() => _,
+                inout("r9") previous.as_ptr() => _,
+                inout("r10") out.0.as_mut_ptr() => _,
+                inout("r11") TARGET_PAIRS.as_ptr() => _,
+                in("r12") halves(step, step),
+                in("lr") halves(-step, -step),
+                options(nostack),
+            );
+        }
+        out.0
+    }
 
     /// Bytes of code per group: two 32-bit `LDM`s and four 32-bit `SMLALD`s.
     const BLOCK_BYTES: usize = 24;

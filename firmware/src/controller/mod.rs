@@ -81,14 +81,14 @@ use myogrip_shared::fixed::ACT_ONE;
 use myogrip_shared::joints::{JOINT_COUNT, TOUCH_COUNT};
 use myogrip_shared::model::{Model, ModelError};
 use myogrip_shared::network::{
-    MAX_HIDDEN, MAX_OUTPUTS, NetState, NetworkError, PACK_LANES, PackedNet, targets_centideg,
+    MAX_HIDDEN, MAX_OUTPUTS, NetState, NetworkError, PACK_LANES, PackedNet,
 };
 use myogrip_shared::protocol::{
     self, ControllerHeartbeat, DETAIL_NONE, Fault, FaultReason, HEARTBEAT_PERIOD_MS, JointAngles,
     Message, ModelSlot, Node, NodeState, PROTOCOL_VERSION,
 };
 
-use dsp::DspLayer;
+use dsp::{DspLayer, WordAligned};
 use safety::Debounce;
 use slots::SlotHeader;
 
@@ -248,7 +248,8 @@ pub struct Controller<B: CanBus, F, W> {
     /// Touch bits fed to the network (touched and not faulty).
     touch: u8,
     measured: [i16; JOINT_COUNT],
-    targets: [i16; JOINT_COUNT],
+    /// On a word boundary for the targets kernel ([`dsp::limited_targets`]).
+    targets: WordAligned<[i16; JOINT_COUNT]>,
     last_tick_us: u64,
     last_touch_us: u64,
     last_joint_state_us: [u64; protocol::JOINT_GROUPS],
@@ -299,7 +300,7 @@ where
             peer_timeout_us: 0,
             touch: 0,
             measured: safety::OPEN_POSTURE_CDEG,
-            targets: safety::OPEN_POSTURE_CDEG,
+            targets: WordAligned(safety::OPEN_POSTURE_CDEG),
             last_tick_us: now_us,
             last_touch_us: now_us,
             last_joint_state_us: [now_us; protocol::JOINT_GROUPS],
@@ -468,7 +469,7 @@ where
 
     /// The joint targets of the last tick (centidegrees), as sent.
     pub fn targets(&self) -> &[i16; JOINT_COUNT] {
-        &self.targets
+        &self.targets.0
     }
 
     /// The network's output states (Q2.14) after its last step (all 0 without a model).
@@ -539,7 +540,7 @@ where
         self.counters.ticks = self.counters.ticks.wrapping_add(1);
         self.last_tick_us = now_us;
         let targets = self.next_targets(sample);
-        self.targets = targets;
+        self.targets.0 = targets;
         for group in JointAngles::split(&targets) {
             // Encoded here, where the message kind is known, so the encoder folds to it.
             if let Some(frame) = protocol::encode::<B::Frame>(&Message::JointTargets(group)) {
@@ -563,10 +564,14 @@ where
             return held;
         }
         let Some(a) = self.active.as_mut() else {
-            return safety::rate_limit(&self.targets, &safety::OPEN_POSTURE_CDEG, self.step_limit);
+            return safety::rate_limit(
+                &self.targets.0,
+                &safety::OPEN_POSTURE_CDEG,
+                self.step_limit,
+            );
         };
         if self.transfer.receiving() || faults.intersects(FaultSet::EMG) {
-            return self.targets;
+            return self.targets.0;
         }
         // Inputs: the features (0 past the frame), then the touch bits; written straight
         // into the network's input slots. A model whose input count differs is refused as
@@ -594,19 +599,18 @@ where
         };
         let Ok(outputs) = step else {
             self.counters.network_errors = self.counters.network_errors.saturating_add(1);
-            return self.targets;
+            return self.targets.0;
         };
-        let wanted = match <&[i16; JOINT_COUNT]>::try_from(outputs) {
-            Ok(y) => targets_centideg(y),
+        match <&[i16; JOINT_COUNT]>::try_from(outputs) {
+            Ok(y) => dsp::limited_targets(&self.targets.0, y, self.step_limit),
             Err(_) => {
                 let mut y = [0i16; JOINT_COUNT];
                 for (dst, src) in y.iter_mut().zip(outputs) {
                     *dst = *src;
                 }
-                targets_centideg(&y)
+                dsp::limited_targets(&self.targets.0, &y, self.step_limit)
             }
-        };
-        safety::rate_limit(&self.targets, &wanted, self.step_limit)
+        }
     }
 
     // ---- frames out ---------------------------------------------------------------------
