@@ -11,7 +11,7 @@ use myogrip_firmware::boards::qemu::hand::ScriptedHand;
 use myogrip_firmware::boards::qemu::harness::{self, Outcome, Test};
 use myogrip_firmware::boards::qemu::{DEVICE, QemuFlash, boot_with, sample_time_us};
 use myogrip_firmware::controller::DeviceConfig;
-use myogrip_firmware::controller::dsp::{DspLayer, UNROLLED, WordAligned, limited_targets};
+use myogrip_firmware::controller::dsp::{DspLayer, UNROLLED, WordAligned, limit_targets};
 use myogrip_firmware::{ensure, ensure_eq, ensure_ok};
 use myogrip_shared::emg::{FeatureExtractor, TickSchedule};
 use myogrip_shared::fixed::ACT_ONE;
@@ -424,11 +424,11 @@ fn dsp_layer_equals_portable_layer() -> Outcome {
     Ok(())
 }
 
-/// The controller's targets kernel (`limited_targets`: Eq. 19, rate limit and joint clamp
-/// on joint pairs in assembly) against shared's `limits::limited_targets`, bit for bit:
-/// every output value on every joint, previous targets in and far outside the joints'
-/// ranges, steps from 0 to 65535 (the kernel takes up to 32767), and arrays off a word
-/// boundary.
+/// The controller's targets kernel (`limit_targets`: Eq. 19, rate limit and joint clamp
+/// on joint pairs in assembly, in place) against shared's `limits::limited_targets`, bit
+/// for bit: every output value on every joint, previous targets in and far outside the
+/// joints' ranges, steps from 0 to 65535 (the kernel takes up to 32767), and outputs off a
+/// word boundary (shared's code).
 fn dsp_targets_equal_shared_targets() -> Outcome {
     use myogrip_shared::limits::limited_targets as shared_targets;
     let mut rng = Xorshift(0x9E37_79B9);
@@ -442,21 +442,19 @@ fn dsp_targets_equal_shared_targets() -> Outcome {
             *p = rng.value(2);
         }
         let step = steps[(y as u16 % steps.len() as u16) as usize];
-        let fast = limited_targets(&previous.0, &outputs.0, step);
-        ensure_eq!(
-            (y, step, fast),
-            (y, step, shared_targets(&previous.0, &outputs.0, step))
-        );
+        let expected = shared_targets(&previous.0, &outputs.0, step);
+        limit_targets(&mut previous, &outputs.0, step);
+        ensure_eq!((y, step, previous.0), (y, step, expected));
         checked += 1;
     }
-    // Random outputs and previous targets, every step, then the same arrays shifted by
-    // one i16 (off a word boundary: shared's code).
+    // Random outputs and previous targets, every step, then the outputs shifted by one i16.
     for trial in 0..4000u32 {
-        #[repr(C, align(4))]
-        struct Buffers([i16; JOINT_COUNT + 1], [i16; JOINT_COUNT + 1]);
-        let mut b = Buffers([0; JOINT_COUNT + 1], [0; JOINT_COUNT + 1]);
-        for (o, p) in b.0.iter_mut().zip(b.1.iter_mut()) {
+        let mut outputs = WordAligned([0i16; JOINT_COUNT + 1]);
+        let mut previous = WordAligned([0i16; JOINT_COUNT]);
+        for o in outputs.0.iter_mut() {
             *o = rng.value(trial % 4);
+        }
+        for p in previous.0.iter_mut() {
             *p = if trial % 3 == 0 {
                 rng.value(0)
             } else {
@@ -466,14 +464,11 @@ fn dsp_targets_equal_shared_targets() -> Outcome {
         let step = steps[trial as usize % steps.len()];
         for offset in [0, 1] {
             let outputs: &[i16; JOINT_COUNT] =
-                ensure_ok!(b.0[offset..][..JOINT_COUNT].try_into().ok());
-            let previous: &[i16; JOINT_COUNT] =
-                ensure_ok!(b.1[offset..][..JOINT_COUNT].try_into().ok());
-            let fast = limited_targets(previous, outputs, step);
-            ensure_eq!(
-                (trial, offset, fast),
-                (trial, offset, shared_targets(previous, outputs, step))
-            );
+                ensure_ok!(outputs.0[offset..][..JOINT_COUNT].try_into().ok());
+            let mut targets = previous;
+            let expected = shared_targets(&previous.0, outputs, step);
+            limit_targets(&mut targets, outputs, step);
+            ensure_eq!((trial, offset, targets.0), (trial, offset, expected));
             checked += 1;
         }
     }

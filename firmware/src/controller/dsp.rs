@@ -1,6 +1,6 @@
 //! Cortex-M4 kernels of two formulas shared defines, behind safe APIs: the network's layers
 //! ([`DspLayer`], shared's [`PackedLayer`] contract: row sums, own state, tanh) and a tick's
-//! targets ([`limited_targets`]: Eq. 19, rate limit, joint clamp).
+//! targets ([`limit_targets`]: Eq. 19, rate limit, joint clamp).
 //!
 //! # The layer kernel
 //!
@@ -10,13 +10,15 @@
 //! takes about 16. A row is one straight run of [`UNROLLED`] such blocks entered part-way
 //! (`add pc`) so that exactly its groups run, with no loop counter: the blocks need every
 //! register the inline assembler lends, so the layer's parameters live in a 40-byte frame
-//! on the stack and come back with one `LDM`. Then shared's neuron for shifts in
-//! [`WORD_PATH_SHIFTS`] (the trainer's models have 14): the own state enters the sum as
-//! `prev · 2^shift` (`SMULL`), and tanh is shared's 32-bit path — `±1` if the sum does not
-//! fit i32 or `x23 = |sum| >> (shift - 9)` reaches the table's end, else the interpolation
-//! `(t0 + (((t1 - t0) · (x23 & 0xFFFF) + 2^17) >> 16)) >> 2` in [`TANH_TABLE`], negated
-//! for a negative sum. About 29 + 6 · groups instructions a neuron, against about
-//! 60 + 6 · groups for Rust around a dot-product kernel (fw bench).
+//! on the stack and come back with one `LDM`. Then shared's neuron for the shifts of
+//! [`WORD_PATH_SHIFTS`](myogrip_shared::network::WORD_PATH_SHIFTS) (the trainer's models
+//! have 14): the own state enters the sum as `prev · 2^shift` (`SMULL`), and tanh is
+//! shared's 32-bit path — `±1` if the sum does not fit i32 or `x23 = |sum| >> (shift - 9)`
+//! reaches the table's end, else the interpolation
+//! `(t0 + (((t1 - t0) · (x23 & 0xFFFF) + 2^17) >> 16)) >> 2` in
+//! [`TANH_TABLE`](myogrip_shared::network::TANH_TABLE), negated for a negative sum. About
+//! 29 + 6 · groups instructions a neuron, against about 60 + 6 · groups for Rust around a
+//! dot-product kernel (fw bench).
 //!
 //! The sums are exact i64 (`|Σ| < 2^40`, shared's `neuron`), so the order of the terms
 //! cannot change a bit; the on-target test `dsp_layer_equals_portable_layer`
@@ -49,8 +51,7 @@
 
 use myogrip_shared::joints::JOINT_COUNT;
 use myogrip_shared::network::{
-    JOINT_RANGES_CENTIDEG, MAX_ROW_GROUPS, PACK_LANES, PackedLayer, PortableLayer, TANH_TABLE,
-    WORD_PATH_SHIFTS,
+    JOINT_RANGES_CENTIDEG, MAX_ROW_GROUPS, PACK_LANES, PackedLayer, PortableLayer,
 };
 
 /// Groups the straight-line kernel holds: every row shared can produce.
@@ -75,7 +76,7 @@ impl PackedLayer for DspLayer {
         #[cfg(target_arch = "arm")]
         {
             let word_aligned = |p: *const [i16; PACK_LANES]| (p as usize).is_multiple_of(4);
-            if WORD_PATH_SHIFTS.contains(&shift)
+            if myogrip_shared::network::WORD_PATH_SHIFTS.contains(&shift)
                 && (1..=UNROLLED).contains(&groups)
                 && acts.len() >= groups
                 && word_aligned(rows.as_ptr())
@@ -138,48 +139,44 @@ static TARGET_PAIRS: [[u32; 5]; PAIRS] = {
     pairs
 };
 
-/// Shared's `limits::limited_targets(previous, outputs, max_step)` (Eq. 19 targets of the
-/// network outputs, rate-limited from `previous`, clamped into each joint's range), on the
-/// DSP kernel when `max_step ≤ 32767` and both arrays are on a word boundary (see the
-/// module docs), else shared's code.
+/// `targets = limited_targets(targets, outputs, max_step)` (shared's `limits`: Eq. 19
+/// targets of the network outputs, rate-limited from the previous targets, clamped into
+/// each joint's range), in place, on the DSP kernel when `max_step ≤ 32767` and `outputs`
+/// is on a word boundary (see the module docs), else shared's code.
 #[inline]
-pub fn limited_targets(
-    previous: &[i16; JOINT_COUNT],
+pub fn limit_targets(
+    targets: &mut WordAligned<[i16; JOINT_COUNT]>,
     outputs: &[i16; JOINT_COUNT],
     max_step: u16,
-) -> [i16; JOINT_COUNT] {
+) {
     #[cfg(target_arch = "arm")]
-    {
-        let word_aligned = |p: *const [i16; JOINT_COUNT]| (p as usize).is_multiple_of(4);
-        if max_step <= i16::MAX as u16 && word_aligned(previous) && word_aligned(outputs) {
-            return arm::limited_targets(previous, outputs, max_step);
-        }
+    if max_step <= i16::MAX as u16 && (outputs.as_ptr() as usize).is_multiple_of(4) {
+        arm::limit_targets(targets, outputs, max_step);
+        return;
     }
-    myogrip_shared::limits::limited_targets(previous, outputs, max_step)
+    targets.0 = myogrip_shared::limits::limited_targets(&targets.0, outputs, max_step);
 }
 
 #[cfg(target_arch = "arm")]
 mod arm {
-    use super::{
-        JOINT_COUNT, PACK_LANES, PAIRS, TANH_TABLE, TARGET_PAIRS, UNROLLED, WordAligned, halves,
-    };
+    use super::{JOINT_COUNT, PACK_LANES, PAIRS, TARGET_PAIRS, UNROLLED, WordAligned, halves};
+    use myogrip_shared::network::TANH_TABLE;
 
-    /// The targets kernel; the caller checked `max_step ≤ 32767` and that both arrays are
-    /// on a word boundary.
+    /// The targets kernel; the caller checked `max_step ≤ 32767` and that `outputs` is on
+    /// a word boundary.
     #[inline(always)]
-    pub(super) fn limited_targets(
-        previous: &[i16; JOINT_COUNT],
+    pub(super) fn limit_targets(
+        targets: &mut WordAligned<[i16; JOINT_COUNT]>,
         outputs: &[i16; JOINT_COUNT],
         max_step: u16,
-    ) -> [i16; JOINT_COUNT] {
+    ) {
         let step = i32::from(max_step);
-        let mut out = WordAligned([0i16; JOINT_COUNT]);
-        // SAFETY: reads the PAIRS words of `outputs` and of `previous` (16 i16 each) and the
-        // PAIRS × 5 words of TARGET_PAIRS, writes the PAIRS words of `out`, all through
-        // post-incremented pointers, all on word boundaries (checked by the caller, by
-        // `WordAligned`, by the table's type); every register written is an operand or a
-        // clobber; no stack, no call. It sets the GE flags (and no others): not
-        // `preserves_flags`.
+        // SAFETY: reads the PAIRS words of `outputs` (16 i16) and the PAIRS × 5 words of
+        // TARGET_PAIRS, reads each of the PAIRS words of `targets` before writing it back
+        // (one pointer for both: in place), all through post-incremented pointers, all on
+        // word boundaries (checked by the caller, by `WordAligned`, by the table's type);
+        // every register written is an operand or a clobber; no stack, no call. It sets the
+        // GE flags (and no others): not `preserves_flags`.
         unsafe {
             core::arch::asm!(
                 ".rept {pairs}",
@@ -192,7 +189,7 @@ mod arm {
                 "lsl r2, r2, #1",
                 "pkhtb r5, r2, r1, asr #15",
                 // The rate limit: previous + clamp(target - previous, ±step).
-                "ldr r0, [r9], #4",
+                "ldr r0, [r9]",
                 "qsub16 r1, r5, r0",
                 "ssub16 r2, r1, r12",
                 "sel r1, r12, r1",
@@ -204,7 +201,7 @@ mod arm {
                 "sel r1, r4, r1",
                 "ssub16 r2, r1, r3",
                 "sel r1, r1, r3",
-                "str r1, [r10], #4",
+                "str r1, [r9], #4",
                 ".endr",
                 pairs = const PAIRS,
                 out("r0") _,
@@ -214,15 +211,13 @@ mod arm {
                 out("r4") _,
                 out("r5") _,
                 inout("r8") outputs.as_ptr() => _,
-                inout("r9") previous.as_ptr() => _,
-                inout("r10") out.0.as_mut_ptr() => _,
+                inout("r9") targets.0.as_mut_ptr() => _,
                 inout("r11") TARGET_PAIRS.as_ptr() => _,
                 in("r12") halves(step, step),
                 in("lr") halves(-step, -step),
                 options(nostack),
             );
         }
-        out.0
     }
 
     /// Bytes of code per group: two 32-bit `LDM`s and four 32-bit `SMLALD`s.

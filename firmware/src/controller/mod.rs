@@ -107,6 +107,9 @@ pub const MAX_PACKED_GROUPS: usize =
 /// Frames waiting for the CAN port: one tick's 4 targets, a heartbeat, fault frames and a
 /// transfer reply fit; when full the oldest is dropped (a stale target is worthless).
 pub const TX_QUEUE_LEN: usize = 16;
+/// Transmit calls one flush makes at most: a frame the port swaps out comes round again, so
+/// a bound keeps a flush short.
+const FLUSH_ATTEMPTS: usize = 2 * TX_QUEUE_LEN;
 /// Frames [`Controller::poll`] reads per call, so one poll's work is bounded even under a
 /// frame storm (at 1 Mbit/s about 15 frames arrive per ms).
 pub const RX_FRAMES_PER_POLL: usize = 32;
@@ -248,7 +251,7 @@ pub struct Controller<B: CanBus, F, W> {
     /// Touch bits fed to the network (touched and not faulty).
     touch: u8,
     measured: [i16; JOINT_COUNT],
-    /// On a word boundary for the targets kernel ([`dsp::limited_targets`]).
+    /// On a word boundary for the targets kernel ([`dsp::limit_targets`]).
     targets: WordAligned<[i16; JOINT_COUNT]>,
     last_tick_us: u64,
     last_touch_us: u64,
@@ -539,19 +542,67 @@ where
     fn tick(&mut self, sample: &[i16], now_us: u64) {
         self.counters.ticks = self.counters.ticks.wrapping_add(1);
         self.last_tick_us = now_us;
-        let targets = self.next_targets(sample);
-        self.targets.0 = targets;
-        for group in JointAngles::split(&targets) {
-            // Encoded here, where the message kind is known, so the encoder folds to it.
-            if let Some(frame) = protocol::encode::<B::Frame>(&Message::JointTargets(group)) {
-                self.queue_frame(frame);
-            }
-        }
-        self.flush();
+        self.update_targets(sample);
+        self.send_targets();
     }
 
-    /// The targets of this tick (the state table of the module docs).
-    fn next_targets(&mut self, sample: &[i16]) -> [i16; JOINT_COUNT] {
+    /// Queues this tick's four joint-target frames and flushes, as `queue` then `flush`
+    /// would, but hands them to the port directly while the queue stays empty (the usual
+    /// case), with the same transmit attempts in the same order and the same counts.
+    fn send_targets(&mut self) {
+        let targets = self.targets.0;
+        // Encoded here, where the message kind is known, so the encoder folds to it.
+        let mut frames = JointAngles::split(&targets)
+            .into_iter()
+            .filter_map(|group| protocol::encode::<B::Frame>(&Message::JointTargets(group)));
+        let mut attempts = FLUSH_ATTEMPTS;
+        while self.tx.is_empty() && attempts > 0 {
+            // The queue would hold this frame and the rest, this one first.
+            let Some(frame) = frames.next() else {
+                return;
+            };
+            attempts -= 1;
+            match self.bus.transmit(&frame) {
+                Ok(None) => self.counters.tx_frames = self.counters.tx_frames.saturating_add(1),
+                Ok(Some(replaced)) => {
+                    self.counters.tx_frames = self.counters.tx_frames.saturating_add(1);
+                    for rest in frames {
+                        self.queue_frame(rest);
+                    }
+                    let _ = self.tx.push_back(replaced);
+                    self.flush_attempts(attempts);
+                    return;
+                }
+                Err(e) => {
+                    if let nb::Error::Other(e) = e {
+                        self.counters
+                            .bus_errors
+                            .count(embedded_can::Error::kind(&e));
+                    }
+                    self.queue_frame(frame);
+                    for rest in frames {
+                        self.queue_frame(rest);
+                    }
+                    return;
+                }
+            }
+        }
+        for frame in frames {
+            self.queue_frame(frame);
+        }
+        self.flush_attempts(attempts);
+    }
+
+    /// Sets this tick's targets (the state table of the module docs).
+    fn update_targets(&mut self, sample: &[i16]) {
+        if let Some(targets) = self.next_targets(sample) {
+            self.targets.0 = targets;
+        }
+    }
+
+    /// The targets of this tick, `None` where they are left as they are: a hold, or the
+    /// network's when the targets kernel has already written them in place.
+    fn next_targets(&mut self, sample: &[i16]) -> Option<[i16; JOINT_COUNT]> {
         let mut faults = self.faults;
         if let Some(a) = self.active.as_mut() {
             a.emg
@@ -561,17 +612,14 @@ where
         if faults.intersects(FaultSet::HAND_SILENT) {
             let mut held = self.measured;
             safety::clamp_targets(&mut held);
-            return held;
+            return Some(held);
         }
         let Some(a) = self.active.as_mut() else {
-            return safety::rate_limit(
-                &self.targets.0,
-                &safety::OPEN_POSTURE_CDEG,
-                self.step_limit,
-            );
+            let open = &safety::OPEN_POSTURE_CDEG;
+            return Some(safety::rate_limit(&self.targets.0, open, self.step_limit));
         };
         if self.transfer.receiving() || faults.intersects(FaultSet::EMG) {
-            return self.targets.0;
+            return None;
         }
         // Inputs: the features (0 past the frame), then the touch bits; written straight
         // into the network's input slots. A model whose input count differs is refused as
@@ -599,18 +647,19 @@ where
         };
         let Ok(outputs) = step else {
             self.counters.network_errors = self.counters.network_errors.saturating_add(1);
-            return self.targets.0;
+            return None;
         };
         match <&[i16; JOINT_COUNT]>::try_from(outputs) {
-            Ok(y) => dsp::limited_targets(&self.targets.0, y, self.step_limit),
+            Ok(y) => dsp::limit_targets(&mut self.targets, y, self.step_limit),
             Err(_) => {
                 let mut y = [0i16; JOINT_COUNT];
                 for (dst, src) in y.iter_mut().zip(outputs) {
                     *dst = *src;
                 }
-                dsp::limited_targets(&self.targets.0, &y, self.step_limit)
+                dsp::limit_targets(&mut self.targets, &y, self.step_limit);
             }
         }
+        None
     }
 
     // ---- frames out ---------------------------------------------------------------------
@@ -633,7 +682,12 @@ where
     /// Hands queued frames to the port until it is full. A frame the port swaps out
     /// (lower priority, not yet sent) goes back to the end of the queue.
     fn flush(&mut self) {
-        for _ in 0..2 * TX_QUEUE_LEN {
+        self.flush_attempts(FLUSH_ATTEMPTS);
+    }
+
+    /// [`Controller::flush`] with at most `attempts` transmit calls.
+    fn flush_attempts(&mut self, attempts: usize) {
+        for _ in 0..attempts {
             let Some(frame) = self.tx.front() else {
                 return;
             };
@@ -938,4 +992,124 @@ fn idle_schedule(config: &DeviceConfig) -> Option<TickSchedule> {
 /// µs as whole ms, saturated to `u16` (the fault frame's value).
 fn ms_u16(us: u64) -> u16 {
     u16::try_from(us / 1000).unwrap_or(u16::MAX)
+}
+
+#[cfg(test)]
+mod tests {
+    //! The tick's direct hand-over of its target frames against what it replaces: queue
+    //! every frame, then flush.
+
+    use super::*;
+    use crate::controller::sim::{SimFlash, SimWatchdog};
+    use embedded_can::{ErrorKind, StandardId};
+    use myogrip_shared::protocol::RawFrame;
+    use std::collections::VecDeque;
+
+    /// What the port does with one transmit call.
+    #[derive(Clone, Copy, Debug)]
+    enum Port {
+        /// Takes the frame.
+        Accept,
+        /// Takes it and hands back a lower-priority frame it held.
+        Swap,
+        /// Full.
+        Full,
+        /// A bus error.
+        Fail,
+    }
+
+    /// A port that follows a script (then is full) and records what it was given.
+    struct ScriptedPort {
+        script: VecDeque<Port>,
+        given: Vec<RawFrame>,
+        swapped: u16,
+    }
+
+    impl embedded_can::nb::Can for ScriptedPort {
+        type Frame = RawFrame;
+        type Error = ErrorKind;
+
+        fn transmit(&mut self, frame: &RawFrame) -> nb::Result<Option<RawFrame>, ErrorKind> {
+            match self.script.pop_front().unwrap_or(Port::Full) {
+                Port::Accept => {
+                    self.given.push(*frame);
+                    Ok(None)
+                }
+                Port::Swap => {
+                    self.given.push(*frame);
+                    self.swapped += 1;
+                    let id = StandardId::new(0x700 + self.swapped).unwrap();
+                    Ok(Some(RawFrame::new(id, &[1, 2]).unwrap()))
+                }
+                Port::Full => Err(nb::Error::WouldBlock),
+                Port::Fail => Err(nb::Error::Other(ErrorKind::Bit)),
+            }
+        }
+
+        fn receive(&mut self) -> nb::Result<RawFrame, ErrorKind> {
+            Err(nb::Error::WouldBlock)
+        }
+    }
+
+    impl BusHealth for ScriptedPort {}
+
+    type Device = Controller<ScriptedPort, SimFlash<16384, 8, 2048>, SimWatchdog>;
+
+    fn device(script: &[Port], queued: usize) -> Device {
+        let port = ScriptedPort {
+            script: script.iter().copied().collect(),
+            given: Vec::new(),
+            swapped: 0,
+        };
+        let config = DeviceConfig::PAPER;
+        let mut dev = Controller::new(port, SimFlash::new(), SimWatchdog::default(), config, 0);
+        dev.tx.clear();
+        dev.counters = Counters::default();
+        dev.targets.0 = core::array::from_fn(|j| j as i16 * 111 - 700);
+        for k in 0..queued {
+            let id = StandardId::new(0x600 + k as u16).unwrap();
+            dev.queue_frame(RawFrame::new(id, &[k as u8]).unwrap());
+        }
+        dev
+    }
+
+    /// What the tick did before: every frame queued, then one flush.
+    fn queue_then_flush(dev: &mut Device) {
+        let targets = dev.targets.0;
+        for group in JointAngles::split(&targets) {
+            dev.queue(&Message::JointTargets(group));
+        }
+        dev.flush();
+    }
+
+    fn outcome(mut dev: Device) -> (Vec<RawFrame>, Vec<RawFrame>, Counters) {
+        let queue = core::iter::from_fn(|| dev.tx.pop_front()).collect();
+        (core::mem::take(&mut dev.bus.given), queue, dev.counters)
+    }
+
+    #[test]
+    fn target_frames_reach_the_port_as_queue_then_flush_sends_them() {
+        let kinds = [Port::Accept, Port::Swap, Port::Full, Port::Fail];
+        let mut cases = 0;
+        for queued in [0, 1, TX_QUEUE_LEN - 2, TX_QUEUE_LEN] {
+            for n in 0..=6u32 {
+                for code in 0..kinds.len().pow(n) {
+                    let script: Vec<Port> = (0..n)
+                        .map(|i| kinds[code / kinds.len().pow(i) % kinds.len()])
+                        .collect();
+                    let mut direct = device(&script, queued);
+                    direct.send_targets();
+                    let mut reference = device(&script, queued);
+                    queue_then_flush(&mut reference);
+                    assert_eq!(
+                        outcome(direct),
+                        outcome(reference),
+                        "{script:?}, {queued} queued"
+                    );
+                    cases += 1;
+                }
+            }
+        }
+        assert_eq!(cases, 4 * (1 + 4 + 16 + 64 + 256 + 1024 + 4096));
+    }
 }

@@ -46,7 +46,10 @@ pub fn encode_raw(msg: &Message) -> RawFrame {
 
 /// The frame for `msg` in any `embedded_can` frame type; `None` only if `F::new` refuses
 /// a base-ID data frame of ≤ 8 bytes, which no conforming frame type does.
-#[inline]
+///
+/// Always inlined: where the message kind is known (a controller's joint targets) the
+/// layout, ID and DLC fold to constants and only the payload is computed.
+#[inline(always)]
 pub fn encode<F: Frame>(msg: &Message) -> Option<F> {
     let layout = msg.layout();
     let payload = encode_payload(msg).to_le_bytes();
