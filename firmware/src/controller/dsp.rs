@@ -31,7 +31,7 @@
 //! # The targets kernel
 //!
 //! Shared's `limits::limited_targets` two joints at a time, in the halfword lanes of the
-//! DSP extension: 19 instructions a pair, against about 40 a joint for the compiled Rust
+//! DSP extension: 21 instructions a pair (with the loop), against about 40 a joint for the compiled Rust
 //! (fw bench). Per pair:
 //! - Eq. 19: `SSAT16 #15` clamps both outputs to `[-16384, 16383]`, which gives the same
 //!   target as shared's clamp to `[-16384, 16384]` for spans up to `2^14` (every joint's,
@@ -100,7 +100,7 @@ pub struct WordAligned<T>(pub T);
 
 /// Joint pairs of the targets kernel.
 const PAIRS: usize = JOINT_COUNT / 2;
-const _: () = assert!(JOINT_COUNT % 2 == 0);
+const _: () = assert!(JOINT_COUNT.is_multiple_of(2));
 
 /// Two i16 as the halfwords of a word (the first in the low half, as `LDR` loads them).
 const fn halves(low: i32, high: i32) -> u32 {
@@ -159,7 +159,7 @@ pub fn limit_targets(
 
 #[cfg(target_arch = "arm")]
 mod arm {
-    use super::{JOINT_COUNT, PACK_LANES, PAIRS, TARGET_PAIRS, UNROLLED, WordAligned, halves};
+    use super::{JOINT_COUNT, PACK_LANES, TARGET_PAIRS, UNROLLED, WordAligned, halves};
     use myogrip_shared::network::TANH_TABLE;
 
     /// The targets kernel; the caller checked `max_step ≤ 32767` and that `outputs` is on
@@ -171,7 +171,8 @@ mod arm {
         max_step: u16,
     ) {
         let step = i32::from(max_step);
-        // SAFETY: reads the PAIRS words of `outputs` (16 i16) and the PAIRS × 5 words of
+        // SAFETY: one pass per pair until the `outputs` pointer reaches its end: reads the
+        // PAIRS words of `outputs` (16 i16) and the PAIRS × 5 words of
         // TARGET_PAIRS, reads each of the PAIRS words of `targets` before writing it back
         // (one pointer for both: in place), all through post-incremented pointers, all on
         // word boundaries (checked by the caller, by `WordAligned`, by the table's type);
@@ -179,7 +180,7 @@ mod arm {
         // GE flags (and no others): not `preserves_flags`.
         unsafe {
             core::arch::asm!(
-                ".rept {pairs}",
+                "2:",
                 "ldm r11!, {{r0, r1, r2, r3, r4}}",
                 "ldr r5, [r8], #4",
                 // Eq. 19.
@@ -202,8 +203,8 @@ mod arm {
                 "ssub16 r2, r1, r3",
                 "sel r1, r1, r3",
                 "str r1, [r9], #4",
-                ".endr",
-                pairs = const PAIRS,
+                "cmp r8, r10",
+                "bne 2b",
                 out("r0") _,
                 out("r1") _,
                 out("r2") _,
@@ -212,6 +213,7 @@ mod arm {
                 out("r5") _,
                 inout("r8") outputs.as_ptr() => _,
                 inout("r9") targets.0.as_mut_ptr() => _,
+                in("r10") outputs.as_ptr_range().end,
                 inout("r11") TARGET_PAIRS.as_ptr() => _,
                 in("r12") halves(step, step),
                 in("lr") halves(-step, -step),

@@ -77,7 +77,6 @@ use embedded_can::Frame;
 use heapless::Deque;
 use myogrip_shared::emg::schedule::DEFAULT_CONTROL_PERIOD_US;
 use myogrip_shared::emg::{FeatureExtractor, MAX_CHANNELS, TickSchedule};
-use myogrip_shared::fixed::ACT_ONE;
 use myogrip_shared::joints::{JOINT_COUNT, TOUCH_COUNT};
 use myogrip_shared::model::{Model, ModelError};
 use myogrip_shared::network::{
@@ -629,11 +628,18 @@ where
         let touch = self.touch;
         let fill = |slots: &mut [i16]| {
             let (features, touched) = slots.split_at_mut(channels.min(slots.len()));
-            for (i, slot) in features.iter_mut().enumerate() {
-                *slot = frame.get(i).copied().unwrap_or(0);
+            let mut frame = frame.iter();
+            for slot in features {
+                *slot = frame.next().copied().unwrap_or(0);
             }
-            for (i, slot) in touched.iter_mut().enumerate() {
-                *slot = if touch >> i & 1 == 1 { ACT_ONE } else { 0 };
+            // Bit i of the mask is touch input i: ACT_ONE (1 << 14) or 0.
+            let input = |i: usize| ((u32::from(touch) << 14 >> i) & 1 << 14) as i16;
+            if let Ok(touched) = <&mut [i16; TOUCH_COUNT]>::try_from(&mut *touched) {
+                *touched = core::array::from_fn(input);
+            } else {
+                for (i, slot) in touched.iter_mut().enumerate() {
+                    *slot = input(i);
+                }
             }
         };
         let step = if channels + TOUCH_COUNT == usize::from(a.net.topology().inputs) {
