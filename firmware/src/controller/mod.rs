@@ -17,8 +17,10 @@
 //!   `ModelRejected` / `ModelIncompatible` with the reason code of the newest slot).
 //! - [`Controller::on_sample`] (per ADC sample): shared's feature chain, then shared's tick
 //!   schedule on the model's sample indices (the trainer's); on a tick: one network step
-//!   with the latest feature frame and touch state, Eq. 19 targets, clamp and rate limit,
-//!   the four joint-target frames queued and handed to the bus. Returns whether it ticked.
+//!   with the latest feature frame and touch state, Eq. 19 targets, clamp and rate limit
+//!   (the network's layers and the targets on the Cortex-M4 kernels of [`dsp`] where they
+//!   apply), the four joint-target frames handed to the bus (behind any frames still
+//!   queued). Returns whether it ticked.
 //! - [`Controller::poll`] (main loop): bus-off check and recovery, up to
 //!   [`RX_FRAMES_PER_POLL`] received frames ([`Controller::on_frame`]), the transfer's idle
 //!   timeout, the hand's timers, fault frames, the heartbeat every 100 ms, the watchdog,

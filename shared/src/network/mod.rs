@@ -14,11 +14,12 @@
 //!   a [`NetState`] (two `[hidden | 1.0 | inputs]` activation buffers that take turns, and
 //!   the outputs; 352 bytes, no copy per step). [`PackedNet`] runs the same step on a copy
 //!   of the weights in a packed layout (rows reordered to the buffers' order and zero-padded
-//!   to groups of [`PACK_LANES`]), which the firmware keeps in RAM: on Cortex-M4 its dot
-//!   products compile to `SMLALD` (two exact MACs per instruction). Measured with
-//!   `cargo xtask fw bench` (default topology): 7.9k instructions per step, against 12.2k
-//!   for the byte-reading step it replaced; bit-identical (test
-//!   `packed_steps_equal_file_steps_bit_for_bit`).
+//!   to groups of [`PACK_LANES`]), which the firmware keeps in RAM. Its layers run through a
+//!   [`PackedLayer`] kernel: [`PortableLayer`] here, whose dot products compile to `SMLALD`
+//!   on Cortex-M4 (two exact MACs per instruction; ≈ 6.3k instructions per step), or a
+//!   target's own one that keeps the contract (the firmware's assembly kernel, ≈ 2.8k;
+//!   both `cargo xtask fw bench`, default topology); bit-identical (test
+//!   `packed_steps_equal_file_steps_bit_for_bit`, and the firmware's on-target tests).
 //! - Accumulation: exact, in i64, at scale `2^-(14 + shift)`: `Σ q·a + bias·2^14 +
 //!   y(t-1)·2^shift`. Exact integer sums do not depend on the summation order, so a packed
 //!   `SMLALD` loop on Cortex-M (or any other order) gives the same bits. `|acc| < 2^40`
@@ -28,8 +29,9 @@
 //!   compile time, tested entry by entry against `libm::tanh`), exact linear interpolation
 //!   on the Q.23 magnitude, exactly ±1 beyond; the only rounding is the final one to Q2.14
 //!   (nearest, ties away from zero; `tanh(-x) = -tanh(x)` exactly). Error before that
-//!   rounding: ≤ 2^-16 required, **1.03e-5 (2^-16.6) measured**. About 15 Cortex-M4
-//!   instructions per neuron (estimate).
+//!   rounding: ≤ 2^-16 required, **1.03e-5 (2^-16.6) measured**. Weight shifts 9..=14
+//!   ([`WORD_PATH_SHIFTS`], the trainer's models) compute it in 32-bit arithmetic, the
+//!   others in 64-bit; same bits (tested).
 //! - [`NetworkF32`]: the same equations in f32 with `libm::tanhf`, summing in layout order
 //!   from the own state. [`quantize_layer`] / [`dequantize_layer`] (and the whole-model
 //!   [`quantize`] / [`dequantize`]) convert; rounding is to nearest, ties away from zero,
