@@ -17,8 +17,10 @@
 //!   `ModelRejected` / `ModelIncompatible` with the reason code of the newest slot).
 //! - [`Controller::on_sample`] (per ADC sample): shared's feature chain, then shared's tick
 //!   schedule on the model's sample indices (the trainer's); on a tick: one network step
-//!   with the latest feature frame and touch state, Eq. 19 targets, clamp and rate limit,
-//!   the four joint-target frames queued and handed to the bus. Returns whether it ticked.
+//!   with the latest feature frame and touch state, Eq. 19 targets, clamp and rate limit
+//!   (the network's layers and the targets on the Cortex-M4 kernels of [`dsp`] where they
+//!   apply), the four joint-target frames handed to the bus (behind any frames still
+//!   queued). Returns whether it ticked.
 //! - [`Controller::poll`] (main loop): bus-off check and recovery, up to
 //!   [`RX_FRAMES_PER_POLL`] received frames ([`Controller::on_frame`]), the transfer's idle
 //!   timeout, the hand's timers, fault frames, the heartbeat every 100 ms, the watchdog,
@@ -59,6 +61,7 @@
 //! copied into shared's packed layout ([`MAX_PACKED_GROUPS`]), which the tick's network
 //! step reads, with the network state ([`NetState`]) kept in the active model.
 pub mod compat;
+pub mod dsp;
 mod faults;
 pub mod ports;
 pub mod safety;
@@ -76,17 +79,17 @@ use embedded_can::Frame;
 use heapless::Deque;
 use myogrip_shared::emg::schedule::DEFAULT_CONTROL_PERIOD_US;
 use myogrip_shared::emg::{FeatureExtractor, MAX_CHANNELS, TickSchedule};
-use myogrip_shared::fixed::ACT_ONE;
 use myogrip_shared::joints::{JOINT_COUNT, TOUCH_COUNT};
 use myogrip_shared::model::{Model, ModelError};
 use myogrip_shared::network::{
-    MAX_HIDDEN, MAX_INPUTS, MAX_OUTPUTS, NetState, PACK_LANES, PackedNet, targets_centideg,
+    MAX_HIDDEN, MAX_OUTPUTS, NetState, NetworkError, PACK_LANES, PackedNet,
 };
 use myogrip_shared::protocol::{
     self, ControllerHeartbeat, DETAIL_NONE, Fault, FaultReason, HEARTBEAT_PERIOD_MS, JointAngles,
     Message, ModelSlot, Node, NodeState, PROTOCOL_VERSION,
 };
 
+use dsp::{DspLayer, WordAligned};
 use safety::Debounce;
 use slots::SlotHeader;
 
@@ -105,6 +108,9 @@ pub const MAX_PACKED_GROUPS: usize =
 /// Frames waiting for the CAN port: one tick's 4 targets, a heartbeat, fault frames and a
 /// transfer reply fit; when full the oldest is dropped (a stale target is worthless).
 pub const TX_QUEUE_LEN: usize = 16;
+/// Transmit calls one flush makes at most: a frame the port swaps out comes round again, so
+/// a bound keeps a flush short.
+const FLUSH_ATTEMPTS: usize = 2 * TX_QUEUE_LEN;
 /// Frames [`Controller::poll`] reads per call, so one poll's work is bounded even under a
 /// frame storm (at 1 Mbit/s about 15 frames arrive per ms).
 pub const RX_FRAMES_PER_POLL: usize = 32;
@@ -150,6 +156,10 @@ impl BootReport {
         }
     }
 }
+
+/// Packed weights on a word boundary, as the network kernel's `LDM` needs ([`dsp`]).
+#[repr(C, align(4))]
+struct PackedWeights([[i16; PACK_LANES]; MAX_PACKED_GROUPS]);
 
 /// The model that runs, with its decoded parameters and runtime state.
 #[derive(Clone, Debug)]
@@ -198,17 +208,21 @@ impl EmgMonitor {
     /// Updates every channel; writes the EMG bits of `faults`.
     #[inline]
     fn check(&mut self, sums: &[u32], raw: &[i16], faults: &mut FaultSet) {
-        for (ch, &sum) in sums.iter().enumerate().take(MAX_CHANNELS) {
-            let x = i32::from(raw.get(ch).copied().unwrap_or(0));
-            let at_rail = x.abs() >= self.rail_counts;
+        // Copied out first: the loop writes the debouncers, so LLVM would reload them.
+        let (flat_below, rail) = (self.flat_below_q4, self.rail_counts);
+        let (flat_trip, saturated_trip, clear) = (self.flat_trip, self.saturated_trip, self.clear);
+        let debouncers = self.flat.iter_mut().zip(self.saturated.iter_mut());
+        // At most MAX_CHANNELS = 8 channels: `ch` fits u8.
+        for (ch, ((flat, saturated), &sum)) in (0u8..).zip(debouncers.zip(sums)) {
+            let x = i32::from(raw.get(usize::from(ch)).copied().unwrap_or(0));
+            let at_rail = x.abs() >= rail;
             // A channel stuck at a rail is quiet after the high-pass too: it is reported
             // as saturated, not as flat.
-            let quiet = sum < self.flat_below_q4 && !at_rail;
-            let flat = self.flat[ch].update(quiet, self.flat_trip, self.clear);
-            let sat = self.saturated[ch].update(at_rail, self.saturated_trip, self.clear);
-            // ch < MAX_CHANNELS = 8.
-            faults.set(ActiveFault::EmgFlat(ch as u8), flat);
-            faults.set(ActiveFault::EmgSaturated(ch as u8), sat);
+            let quiet = sum < flat_below && !at_rail;
+            let flat = flat.update(quiet, flat_trip, clear);
+            let sat = saturated.update(at_rail, saturated_trip, clear);
+            faults.set(ActiveFault::EmgFlat(ch), flat);
+            faults.set(ActiveFault::EmgSaturated(ch), sat);
         }
     }
 }
@@ -224,7 +238,7 @@ pub struct Controller<B: CanBus, F, W> {
     buf: [u8; MAX_ACTIVE_IMAGE_BYTES],
     /// The active model's weights, packed (outside `Active` so that activating packs in
     /// place instead of moving 5.3 KiB through the stack).
-    packed: [[i16; PACK_LANES]; MAX_PACKED_GROUPS],
+    packed: PackedWeights,
     active: Option<Active>,
     boot: BootReport,
     /// Highest slot sequence seen on flash (a new image gets one more).
@@ -238,7 +252,8 @@ pub struct Controller<B: CanBus, F, W> {
     /// Touch bits fed to the network (touched and not faulty).
     touch: u8,
     measured: [i16; JOINT_COUNT],
-    targets: [i16; JOINT_COUNT],
+    /// On a word boundary for the targets kernel ([`dsp::limit_targets`]).
+    targets: WordAligned<[i16; JOINT_COUNT]>,
     last_tick_us: u64,
     last_touch_us: u64,
     last_joint_state_us: [u64; protocol::JOINT_GROUPS],
@@ -275,7 +290,7 @@ where
             config,
             geometry,
             buf: [0xFF; MAX_ACTIVE_IMAGE_BYTES],
-            packed: [[0; PACK_LANES]; MAX_PACKED_GROUPS],
+            packed: PackedWeights([[0; PACK_LANES]; MAX_PACKED_GROUPS]),
             active: None,
             boot: BootReport {
                 a: SlotStatus::NotRead,
@@ -289,7 +304,7 @@ where
             peer_timeout_us: 0,
             touch: 0,
             measured: safety::OPEN_POSTURE_CDEG,
-            targets: safety::OPEN_POSTURE_CDEG,
+            targets: WordAligned(safety::OPEN_POSTURE_CDEG),
             last_tick_us: now_us,
             last_touch_us: now_us,
             last_joint_state_us: [now_us; protocol::JOINT_GROUPS],
@@ -458,7 +473,7 @@ where
 
     /// The joint targets of the last tick (centidegrees), as sent.
     pub fn targets(&self) -> &[i16; JOINT_COUNT] {
-        &self.targets
+        &self.targets.0
     }
 
     /// The network's output states (Q2.14) after its last step (all 0 without a model).
@@ -528,16 +543,67 @@ where
     fn tick(&mut self, sample: &[i16], now_us: u64) {
         self.counters.ticks = self.counters.ticks.wrapping_add(1);
         self.last_tick_us = now_us;
-        let targets = self.next_targets(sample);
-        self.targets = targets;
-        for group in JointAngles::split(&targets) {
-            self.queue(&Message::JointTargets(group));
-        }
-        self.flush();
+        self.update_targets(sample);
+        self.send_targets();
     }
 
-    /// The targets of this tick (the state table of the module docs).
-    fn next_targets(&mut self, sample: &[i16]) -> [i16; JOINT_COUNT] {
+    /// Queues this tick's four joint-target frames and flushes, as `queue` then `flush`
+    /// would, but hands them to the port directly while the queue stays empty (the usual
+    /// case), with the same transmit attempts in the same order and the same counts.
+    fn send_targets(&mut self) {
+        let targets = self.targets.0;
+        // Encoded here, where the message kind is known, so the encoder folds to it.
+        let mut frames = JointAngles::split(&targets)
+            .into_iter()
+            .filter_map(|group| protocol::encode::<B::Frame>(&Message::JointTargets(group)));
+        let mut attempts = FLUSH_ATTEMPTS;
+        while self.tx.is_empty() && attempts > 0 {
+            // The queue would hold this frame and the rest, this one first.
+            let Some(frame) = frames.next() else {
+                return;
+            };
+            attempts -= 1;
+            match self.bus.transmit(&frame) {
+                Ok(None) => self.counters.tx_frames = self.counters.tx_frames.saturating_add(1),
+                Ok(Some(replaced)) => {
+                    self.counters.tx_frames = self.counters.tx_frames.saturating_add(1);
+                    for rest in frames {
+                        self.queue_frame(rest);
+                    }
+                    let _ = self.tx.push_back(replaced);
+                    self.flush_attempts(attempts);
+                    return;
+                }
+                Err(e) => {
+                    if let nb::Error::Other(e) = e {
+                        self.counters
+                            .bus_errors
+                            .count(embedded_can::Error::kind(&e));
+                    }
+                    self.queue_frame(frame);
+                    for rest in frames {
+                        self.queue_frame(rest);
+                    }
+                    return;
+                }
+            }
+        }
+        for frame in frames {
+            self.queue_frame(frame);
+        }
+        self.flush_attempts(attempts);
+    }
+
+    /// Sets this tick's targets (the state table of the module docs).
+    fn update_targets(&mut self, sample: &[i16]) {
+        if let Some(targets) = self.next_targets(sample) {
+            self.targets.0 = targets;
+        }
+    }
+
+    /// The targets of this tick, `None` where they are left as they are: a hold, or the
+    /// network's when the targets kernel has already written them in place.
+    fn next_targets(&mut self, sample: &[i16]) -> Option<[i16; JOINT_COUNT]> {
         let mut faults = self.faults;
         if let Some(a) = self.active.as_mut() {
             a.emg
@@ -547,47 +613,73 @@ where
         if faults.intersects(FaultSet::HAND_SILENT) {
             let mut held = self.measured;
             safety::clamp_targets(&mut held);
-            return held;
+            return Some(held);
         }
         let Some(a) = self.active.as_mut() else {
-            return safety::rate_limit(&self.targets, &safety::OPEN_POSTURE_CDEG, self.step_limit);
+            let open = &safety::OPEN_POSTURE_CDEG;
+            return Some(safety::rate_limit(&self.targets.0, open, self.step_limit));
         };
         if self.transfer.receiving() || faults.intersects(FaultSet::EMG) {
-            return self.targets;
+            return None;
         }
+        // Inputs: the features (0 past the frame), then the touch bits; written straight
+        // into the network's input slots. A model whose input count differs is refused as
+        // the step would refuse it.
         let channels = a.channels;
-        let mut inputs = [0i16; MAX_INPUTS];
-        for (dst, src) in inputs.iter_mut().zip(a.extractor.latest_frame()) {
-            *dst = *src;
-        }
-        for (i, dst) in inputs
-            .iter_mut()
-            .skip(channels)
-            .take(TOUCH_COUNT)
-            .enumerate()
-        {
-            *dst = if self.touch >> i & 1 == 1 { ACT_ONE } else { 0 };
-        }
-        let n_inputs = channels + TOUCH_COUNT;
-        let inputs = inputs.get(..n_inputs).unwrap_or_default();
-        let Ok(outputs) = a.net.step(&self.packed, &mut a.state, inputs) else {
-            self.counters.network_errors = self.counters.network_errors.saturating_add(1);
-            return self.targets;
+        let frame = a.extractor.latest_frame();
+        let touch = self.touch;
+        let fill = |slots: &mut [i16]| {
+            let (features, touched) = slots.split_at_mut(channels.min(slots.len()));
+            let mut frame = frame.iter();
+            for slot in features {
+                *slot = frame.next().copied().unwrap_or(0);
+            }
+            // Bit i of the mask is touch input i: ACT_ONE (1 << 14) or 0.
+            let input = |i: usize| ((u32::from(touch) << 14 >> i) & 1 << 14) as i16;
+            if let Ok(touched) = <&mut [i16; TOUCH_COUNT]>::try_from(&mut *touched) {
+                *touched = core::array::from_fn(input);
+            } else {
+                for (i, slot) in touched.iter_mut().enumerate() {
+                    *slot = input(i);
+                }
+            }
         };
-        let mut y = [0i16; JOINT_COUNT];
-        for (dst, src) in y.iter_mut().zip(outputs) {
-            *dst = *src;
+        let step = if channels + TOUCH_COUNT == usize::from(a.net.topology().inputs) {
+            a.net
+                .step_with_inputs(&DspLayer, &self.packed.0, &mut a.state, fill)
+        } else {
+            Err(NetworkError::InputLengthMismatch {
+                expected: usize::from(a.net.topology().inputs),
+                actual: channels + TOUCH_COUNT,
+            })
+        };
+        let Ok(outputs) = step else {
+            self.counters.network_errors = self.counters.network_errors.saturating_add(1);
+            return None;
+        };
+        match <&[i16; JOINT_COUNT]>::try_from(outputs) {
+            Ok(y) => dsp::limit_targets(&mut self.targets, y, self.step_limit),
+            Err(_) => {
+                let mut y = [0i16; JOINT_COUNT];
+                for (dst, src) in y.iter_mut().zip(outputs) {
+                    *dst = *src;
+                }
+                dsp::limit_targets(&mut self.targets, &y, self.step_limit);
+            }
         }
-        let wanted = targets_centideg(&y);
-        safety::rate_limit(&self.targets, &wanted, self.step_limit)
+        None
     }
 
     // ---- frames out ---------------------------------------------------------------------
 
     fn queue(&mut self, msg: &Message) {
-        let Some(frame) = protocol::encode::<B::Frame>(msg) else {
-            return;
-        };
+        if let Some(frame) = protocol::encode::<B::Frame>(msg) {
+            self.queue_frame(frame);
+        }
+    }
+
+    /// Appends `frame` to the transmit queue, dropping the oldest when it is full.
+    fn queue_frame(&mut self, frame: B::Frame) {
         if self.tx.is_full() {
             let _ = self.tx.pop_front();
             self.counters.tx_dropped = self.counters.tx_dropped.saturating_add(1);
@@ -598,7 +690,12 @@ where
     /// Hands queued frames to the port until it is full. A frame the port swaps out
     /// (lower priority, not yet sent) goes back to the end of the queue.
     fn flush(&mut self) {
-        for _ in 0..2 * TX_QUEUE_LEN {
+        self.flush_attempts(FLUSH_ATTEMPTS);
+    }
+
+    /// [`Controller::flush`] with at most `attempts` transmit calls.
+    fn flush_attempts(&mut self, attempts: usize) {
+        for _ in 0..attempts {
             let Some(frame) = self.tx.front() else {
                 return;
             };
@@ -852,7 +949,7 @@ where
             .map_err(|_| SlotStatus::Incompatible(Incompatibility::Schedule))?;
         // Last of the checks: it writes the packed weights only once it cannot fail (every
         // model that fits the buffer fits `packed`), so a refusal keeps the running model.
-        let net = PackedNet::pack(model.topology, model.quant_weights(), &mut self.packed)
+        let net = PackedNet::pack(model.topology, model.quant_weights(), &mut self.packed.0)
             .map_err(|e| SlotStatus::ModelInvalid(ModelError::Network(e)))?;
         let period = model.control_period_us;
         self.active = Some(Active {
@@ -903,4 +1000,124 @@ fn idle_schedule(config: &DeviceConfig) -> Option<TickSchedule> {
 /// µs as whole ms, saturated to `u16` (the fault frame's value).
 fn ms_u16(us: u64) -> u16 {
     u16::try_from(us / 1000).unwrap_or(u16::MAX)
+}
+
+#[cfg(test)]
+mod tests {
+    //! The tick's direct hand-over of its target frames against what it replaces: queue
+    //! every frame, then flush.
+
+    use super::*;
+    use crate::controller::sim::{SimFlash, SimWatchdog};
+    use embedded_can::{ErrorKind, StandardId};
+    use myogrip_shared::protocol::RawFrame;
+    use std::collections::VecDeque;
+
+    /// What the port does with one transmit call.
+    #[derive(Clone, Copy, Debug)]
+    enum Port {
+        /// Takes the frame.
+        Accept,
+        /// Takes it and hands back a lower-priority frame it held.
+        Swap,
+        /// Full.
+        Full,
+        /// A bus error.
+        Fail,
+    }
+
+    /// A port that follows a script (then is full) and records what it was given.
+    struct ScriptedPort {
+        script: VecDeque<Port>,
+        given: Vec<RawFrame>,
+        swapped: u16,
+    }
+
+    impl embedded_can::nb::Can for ScriptedPort {
+        type Frame = RawFrame;
+        type Error = ErrorKind;
+
+        fn transmit(&mut self, frame: &RawFrame) -> nb::Result<Option<RawFrame>, ErrorKind> {
+            match self.script.pop_front().unwrap_or(Port::Full) {
+                Port::Accept => {
+                    self.given.push(*frame);
+                    Ok(None)
+                }
+                Port::Swap => {
+                    self.given.push(*frame);
+                    self.swapped += 1;
+                    let id = StandardId::new(0x700 + self.swapped).unwrap();
+                    Ok(Some(RawFrame::new(id, &[1, 2]).unwrap()))
+                }
+                Port::Full => Err(nb::Error::WouldBlock),
+                Port::Fail => Err(nb::Error::Other(ErrorKind::Bit)),
+            }
+        }
+
+        fn receive(&mut self) -> nb::Result<RawFrame, ErrorKind> {
+            Err(nb::Error::WouldBlock)
+        }
+    }
+
+    impl BusHealth for ScriptedPort {}
+
+    type Device = Controller<ScriptedPort, SimFlash<16384, 8, 2048>, SimWatchdog>;
+
+    fn device(script: &[Port], queued: usize) -> Device {
+        let port = ScriptedPort {
+            script: script.iter().copied().collect(),
+            given: Vec::new(),
+            swapped: 0,
+        };
+        let config = DeviceConfig::PAPER;
+        let mut dev = Controller::new(port, SimFlash::new(), SimWatchdog::default(), config, 0);
+        dev.tx.clear();
+        dev.counters = Counters::default();
+        dev.targets.0 = core::array::from_fn(|j| j as i16 * 111 - 700);
+        for k in 0..queued {
+            let id = StandardId::new(0x600 + k as u16).unwrap();
+            dev.queue_frame(RawFrame::new(id, &[k as u8]).unwrap());
+        }
+        dev
+    }
+
+    /// What the tick did before: every frame queued, then one flush.
+    fn queue_then_flush(dev: &mut Device) {
+        let targets = dev.targets.0;
+        for group in JointAngles::split(&targets) {
+            dev.queue(&Message::JointTargets(group));
+        }
+        dev.flush();
+    }
+
+    fn outcome(mut dev: Device) -> (Vec<RawFrame>, Vec<RawFrame>, Counters) {
+        let queue = core::iter::from_fn(|| dev.tx.pop_front()).collect();
+        (core::mem::take(&mut dev.bus.given), queue, dev.counters)
+    }
+
+    #[test]
+    fn target_frames_reach_the_port_as_queue_then_flush_sends_them() {
+        let kinds = [Port::Accept, Port::Swap, Port::Full, Port::Fail];
+        let mut cases = 0;
+        for queued in [0, 1, TX_QUEUE_LEN - 2, TX_QUEUE_LEN] {
+            for n in 0..=6u32 {
+                for code in 0..kinds.len().pow(n) {
+                    let script: Vec<Port> = (0..n)
+                        .map(|i| kinds[code / kinds.len().pow(i) % kinds.len()])
+                        .collect();
+                    let mut direct = device(&script, queued);
+                    direct.send_targets();
+                    let mut reference = device(&script, queued);
+                    queue_then_flush(&mut reference);
+                    assert_eq!(
+                        outcome(direct),
+                        outcome(reference),
+                        "{script:?}, {queued} queued"
+                    );
+                    cases += 1;
+                }
+            }
+        }
+        assert_eq!(cases, 4 * (1 + 4 + 16 + 64 + 256 + 1024 + 4096));
+    }
 }

@@ -46,10 +46,19 @@ pub fn encode_raw(msg: &Message) -> RawFrame {
 
 /// The frame for `msg` in any `embedded_can` frame type; `None` only if `F::new` refuses
 /// a base-ID data frame of ≤ 8 bytes, which no conforming frame type does.
+///
+/// Always inlined: where the message kind is known (a controller's joint targets) the
+/// layout, ID and DLC fold to constants and only the payload is computed.
+#[inline(always)]
 pub fn encode<F: Frame>(msg: &Message) -> Option<F> {
-    let raw = encode_raw(msg);
-    let id = StandardId::new(msg.id())?;
-    F::new(id, raw.data())
+    let layout = msg.layout();
+    let payload = encode_payload(msg).to_le_bytes();
+    let id = StandardId::new(layout.id)?;
+    // DLC ≤ 8 for every layout (checked by a test), so `get` always succeeds.
+    F::new(
+        id,
+        payload.get(..usize::from(layout.dlc)).unwrap_or(&payload),
+    )
 }
 
 /// Decodes any `embedded_can` frame.
@@ -314,6 +323,7 @@ fn decode_payload(id: u16, payload: u64) -> Result<Message, DecodeError> {
 }
 
 /// The little-endian payload of `msg` as one `u64` (bytes past the DLC are 0).
+#[inline]
 fn encode_payload(msg: &Message) -> u64 {
     let fault = |f: &Fault| {
         use fields::fault::*;
