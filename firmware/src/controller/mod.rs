@@ -317,7 +317,7 @@ where
     pub fn on_sample(&mut self, sample: &[i16], now_us: u64) -> bool {
         self.counters.samples = self.counters.samples.wrapping_add(1);
         if let Some(active) = self.active.as_mut()
-            && active.extractor.push(sample).is_some()
+            && active.extractor.push_sums(sample)
         {
             self.counters.feature_frames = self.counters.feature_frames.wrapping_add(1);
         }
@@ -327,8 +327,19 @@ where
         if !schedule.on_sample() {
             return false;
         }
-        self.tick(sample, now_us);
+        self.features_and_tick(sample, now_us);
         true
+    }
+
+    /// The tick of [`Controller::on_sample`], kept out of line so that the sample path
+    /// (every sample) is not compiled around the tick's registers and stack.
+    #[inline(never)]
+    fn features_and_tick(&mut self, sample: &[i16], now_us: u64) {
+        // The frame is scaled here, once per tick, not in every window's sample.
+        if let Some(active) = self.active.as_mut() {
+            active.extractor.update_frame();
+        }
+        self.tick(sample, now_us);
     }
 
     /// The main-loop step: bus health, received frames, timers, faults, heartbeat,
@@ -472,7 +483,8 @@ where
         out
     }
 
-    /// The latest feature frame (Q2.14, one per model channel; empty without a model).
+    /// The feature frame of the last tick (Q2.14, one per model channel; empty without a
+    /// model): scaled from the window sums on each tick, not on each window.
     pub fn features(&self) -> &[i16] {
         self.active
             .as_ref()

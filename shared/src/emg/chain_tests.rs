@@ -203,7 +203,7 @@ fn frames_come_every_temg_samples_with_channels_independent() {
     }
     assert_eq!(frames, [[0, -16384], [0, -16384], [0, 16384]]);
     assert_eq!(ex.latest_iemg_sums(), &[4 * 4096 * 16, 4 * 8192 * 16]);
-    assert_eq!(ex.latest_iemg_nm(), &[0, 16384]);
+    assert_eq!(&*ex.latest_iemg_nm(), &[0, 16384]);
     assert_eq!(ex.latest_frame(), &[0, 16384]);
     // A short sample reads the missing channel as 0.
     for _ in 0..4 {
@@ -253,4 +253,42 @@ fn extreme_i16_input_saturates_features_without_panicking() {
         assert_eq!(frames, 10_000 / 64);
         assert!(ex.latest_iemg_nm().iter().all(|&v| v == i16::MAX));
     }
+}
+
+#[test]
+fn push_sums_then_update_frame_is_push() {
+    // The firmware's split (sums per sample, scaling per tick) gives push's frames.
+    let mut p = FeatureParams::paper_default(3);
+    p.iemgmax = [0.4, -0.7, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0];
+    let mut whole = FeatureExtractor::new(&p).unwrap();
+    let mut split = FeatureExtractor::new(&p).unwrap();
+    let mut rng = ChaCha8Rng::seed_from_u64(5);
+    // Before any window: every latest value is 0, and scaling keeps the frame 0.
+    assert_eq!(split.update_frame(), &[0, 0, 0]);
+    assert_eq!(&*split.latest_iemg_nm(), &[0, 0, 0]);
+    assert_eq!(split.latest_iemg_sums(), &[0, 0, 0]);
+    assert_eq!(&*split.latest_filtered(), &[0, 0, 0]);
+    let mut windows = 0;
+    for n in 0..5_000 {
+        let sample: [i16; 3] = [rng.random(), rng.random_range(-300..300), 0];
+        let frame = whole.push(&sample).map(<[i16]>::to_vec);
+        let window = split.push_sums(&sample);
+        assert_eq!(window, frame.is_some(), "sample {n}");
+        assert_eq!(&*split.latest_filtered(), &*whole.latest_filtered());
+        if n % 27 == 0 || window {
+            assert_eq!(split.latest_iemg_sums(), whole.latest_iemg_sums());
+            assert_eq!(split.latest_iemg_nm(), whole.latest_iemg_nm());
+            // Scaling when asked, not at the window: the same frame.
+            assert_eq!(split.update_frame(), whole.latest_frame(), "sample {n}");
+        }
+        if let Some(frame) = frame {
+            windows += 1;
+            assert_eq!(frame, whole.latest_frame());
+        }
+    }
+    assert_eq!(windows, 1000);
+    split.reset();
+    assert_eq!(split.update_frame(), &[0, 0, 0]);
+    assert_eq!(&*split.latest_iemg_nm(), &[0, 0, 0]);
+    assert_eq!(&*split.latest_filtered(), &[0, 0, 0]);
 }

@@ -2,26 +2,52 @@
 //! samples out. [`FeatureExtractor`] is what the firmware runs; [`FeatureExtractorF32`] is
 //! its f32 reference.
 
-use super::highpass::{Highpass, HighpassCoeffsF32, HighpassF32, HighpassQ30};
-use super::iemg::{FrameScaler, iemg_add_f32, iemg_term, normalise_f32, scale_f32};
+use core::ops::Deref;
+
+use super::highpass::{HighpassCoeffsF32, HighpassF32, HighpassMemory, HighpassQ30, HighpassTaps};
+use super::iemg::{FrameScaler, iemg_add_f32, iemg_term_of_magnitude, normalise_f32, scale_f32};
 use super::{FeatureParams, FeatureParamsError, MAX_CHANNELS};
+
+/// One value per channel in use, returned by value (it is computed when asked for); reads
+/// as a slice.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct PerChannel<T> {
+    values: [T; MAX_CHANNELS],
+    len: usize,
+}
+
+impl<T> Deref for PerChannel<T> {
+    type Target = [T];
+
+    fn deref(&self) -> &[T] {
+        self.values.get(..self.len).unwrap_or(&self.values)
+    }
+}
 
 /// The fixed-point chain: high-pass (Q12) → window sum (Q4, `u32`) → Eq. 23/25 (Q2.14).
 ///
-/// Per sample and channel: one biquad step and one add. Per frame and channel: one
-/// multiply, shift and clamp. A `sample` shorter than the channel count reads the missing
-/// channels as 0; extra entries are ignored.
+/// Per sample and channel: one biquad step and one add ([`FeatureExtractor::push_sums`]).
+/// Per frame and channel: one multiply, shift and clamp ([`FeatureExtractor::update_frame`]).
+/// A `sample` shorter than the channel count reads the missing channels as 0; extra entries
+/// are ignored.
 #[derive(Clone, Debug)]
 pub struct FeatureExtractor {
     channels: usize,
-    temg: u16,
-    count: u16,
-    filters: [Highpass; MAX_CHANNELS],
-    scaler: FrameScaler,
+    /// Samples per window (TEMG), `u32` like `countdown`.
+    temg: u32,
+    /// Samples left in the open window, 1..=temg (`u32`: one instruction less to count
+    /// down than a `u16` on Cortex-M).
+    countdown: u32,
+    /// A window has completed since the start or the last reset.
+    framed: bool,
+    /// One coefficient set for every channel (`None`: the high-pass is off).
+    taps: Option<HighpassTaps>,
+    filters: [HighpassMemory; MAX_CHANNELS],
+    /// The open window's sums, Q4 counts.
     running: [u32; MAX_CHANNELS],
-    filtered: [i32; MAX_CHANNELS],
+    /// The latest complete window's sums, Q4 counts.
     sums: [u32; MAX_CHANNELS],
-    iemg_nm: [i16; MAX_CHANNELS],
+    scaler: FrameScaler,
     frame: [i16; MAX_CHANNELS],
 }
 
@@ -32,42 +58,80 @@ impl FeatureExtractor {
         let coeffs = HighpassQ30::design(params.rate_mhz, params.highpass_hz)?;
         Ok(FeatureExtractor {
             channels: params.used_channels(),
-            temg: params.temg,
-            count: 0,
-            filters: [Highpass::new(coeffs); MAX_CHANNELS],
-            scaler: FrameScaler::new(params),
+            temg: u32::from(params.temg),
+            countdown: u32::from(params.temg),
+            framed: false,
+            taps: coeffs.as_ref().map(HighpassTaps::new),
+            filters: [HighpassMemory::ZERO; MAX_CHANNELS],
             running: [0; MAX_CHANNELS],
-            filtered: [0; MAX_CHANNELS],
             sums: [0; MAX_CHANNELS],
-            iemg_nm: [0; MAX_CHANNELS],
+            scaler: FrameScaler::new(params),
             frame: [0; MAX_CHANNELS],
         })
     }
 
     /// Pushes one sample per channel (ADC counts); returns the new feature frame (Q2.14,
-    /// one per channel) on every TEMG-th sample.
+    /// one per channel) on every TEMG-th sample ([`FeatureExtractor::push_sums`], then
+    /// [`FeatureExtractor::update_frame`]).
     #[inline]
     pub fn push(&mut self, sample: &[i16]) -> Option<&[i16]> {
-        for ch in 0..self.channels {
-            let x = sample.get(ch).copied().unwrap_or(0);
-            let y = self.filters[ch].process(x);
-            self.filtered[ch] = y;
+        if self.push_sums(sample) {
+            Some(self.update_frame())
+        } else {
+            None
+        }
+    }
+
+    /// The per-sample part of [`FeatureExtractor::push`]: filters the sample and adds it to
+    /// the open window; on every TEMG-th sample the window's sums become the latest
+    /// ([`FeatureExtractor::latest_iemg_sums`]) and `true` is returned. The frame is not
+    /// scaled here: [`FeatureExtractor::update_frame`] does that when it is needed (the
+    /// firmware: once per control tick, out of the sample interrupt).
+    #[inline]
+    pub fn push_sums(&mut self, sample: &[i16]) -> bool {
+        let Some(sample) = sample.get(..self.channels) else {
+            return self.push_sums_padded(sample);
+        };
+        let taps = self.taps.as_ref();
+        for ((filter, sum), &x) in self.filters.iter_mut().zip(&mut self.running).zip(sample) {
+            let y = filter.process(taps, x);
             // At most TEMG_MAX · (2²¹ + 1) < 2²⁸: no overflow.
-            self.running[ch] += iemg_term(y);
+            *sum += iemg_term_of_magnitude(y.magnitude);
         }
-        self.count += 1;
-        if self.count < self.temg {
-            return None;
+        self.countdown -= 1;
+        if self.countdown != 0 {
+            return false;
         }
-        self.count = 0;
-        for ch in 0..self.channels {
-            let sum = self.running[ch];
-            self.running[ch] = 0;
-            self.sums[ch] = sum;
-            self.iemg_nm[ch] = self.scaler.iemg_nm(sum);
-            self.frame[ch] = self.scaler.feature(ch, sum);
+        self.countdown = self.temg;
+        self.framed = true;
+        // Whole arrays (a few multi-word moves), not a loop over the channels.
+        self.sums = self.running;
+        self.running = [0; MAX_CHANNELS];
+        true
+    }
+
+    /// [`FeatureExtractor::push_sums`] for a sample shorter than the channel count: the
+    /// missing channels read as 0.
+    #[cold]
+    #[inline(never)]
+    fn push_sums_padded(&mut self, sample: &[i16]) -> bool {
+        let mut padded = [0i16; MAX_CHANNELS];
+        for (dst, &src) in padded.iter_mut().zip(sample) {
+            *dst = src;
         }
-        Some(&self.frame[..self.channels])
+        self.push_sums(&padded)
+    }
+
+    /// Scales the latest window sums into the feature frame (Eq. 23 and 25) and returns it.
+    /// Before the first window the frame stays all 0.
+    #[inline]
+    pub fn update_frame(&mut self) -> &[i16] {
+        if self.framed {
+            for (ch, (value, &sum)) in self.frame.iter_mut().zip(&self.sums).enumerate() {
+                *value = self.scaler.feature(ch, sum);
+            }
+        }
+        &self.frame[..self.channels]
     }
 
     /// Channels in use.
@@ -76,8 +140,15 @@ impl FeatureExtractor {
     }
 
     /// The latest filtered sample per channel, Q12 counts.
-    pub fn latest_filtered(&self) -> &[i32] {
-        &self.filtered[..self.channels]
+    pub fn latest_filtered(&self) -> PerChannel<i32> {
+        let mut values = [0; MAX_CHANNELS];
+        for (value, filter) in values.iter_mut().zip(&self.filters) {
+            *value = filter.last_output();
+        }
+        PerChannel {
+            values,
+            len: self.channels,
+        }
     }
 
     /// The raw iEMG sum of the latest frame per channel, Q4 counts (divide by 16 for counts).
@@ -85,26 +156,34 @@ impl FeatureExtractor {
         &self.sums[..self.channels]
     }
 
-    /// `iemg_nm` (Eq. 23) of the latest frame per channel, Q2.14.
-    pub fn latest_iemg_nm(&self) -> &[i16] {
-        &self.iemg_nm[..self.channels]
+    /// `iemg_nm` (Eq. 23) of the latest frame per channel, Q2.14, all 0 before the first
+    /// frame (computed from the sums when asked for: the firmware never reads it).
+    pub fn latest_iemg_nm(&self) -> PerChannel<i16> {
+        let mut values = [0; MAX_CHANNELS];
+        if self.framed {
+            for (value, &sum) in values.iter_mut().zip(self.latest_iemg_sums()) {
+                *value = self.scaler.iemg_nm(sum);
+            }
+        }
+        PerChannel {
+            values,
+            len: self.channels,
+        }
     }
 
-    /// The latest feature frame, Q2.14 (all 0 before the first frame).
+    /// The feature frame of the latest window as of the last [`FeatureExtractor::push`] or
+    /// [`FeatureExtractor::update_frame`], Q2.14 (all 0 before the first frame).
     pub fn latest_frame(&self) -> &[i16] {
         &self.frame[..self.channels]
     }
 
     /// Forgets all history (filters, the open window, the latest frame).
     pub fn reset(&mut self) {
-        for filter in &mut self.filters {
-            filter.reset();
-        }
-        self.count = 0;
+        self.countdown = self.temg;
+        self.framed = false;
+        self.filters = [HighpassMemory::ZERO; MAX_CHANNELS];
         self.running = [0; MAX_CHANNELS];
-        self.filtered = [0; MAX_CHANNELS];
         self.sums = [0; MAX_CHANNELS];
-        self.iemg_nm = [0; MAX_CHANNELS];
         self.frame = [0; MAX_CHANNELS];
     }
 }

@@ -131,12 +131,19 @@ fn to_q30(v: f64) -> i32 {
 
 /// Fixed-point coefficients, Q2.30. For valid cut-offs `b0 ∈ [0.29, 1)`, `a1 ∈ (-2, 0]`,
 /// `a2 ∈ [0.17, 1)`.
+///
+/// [`HighpassQ30::design`] is the only way to make one (the fields are private), so every
+/// value has `0 ≤ b0 ≤ 2³⁰`, `-2³¹ < a1 ≤ 0` and `0 ≤ a2 ≤ 2³⁰`: `b0` and `a2` are
+/// quotients `(…)/norm` of a numerator not above `norm` (f64 rounding is monotone, so the
+/// quotient never exceeds 1.0), and `a1 + 2 = (4K² + 2√2·K)/norm ≥ 0.008` for every valid
+/// cut-off (`K = tan(π·fc/fs) ≥ tan(π/1000)`). [`Highpass::process`]'s accumulator bound
+/// rests on it.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
 pub struct HighpassQ30 {
-    pub b0: i32,
-    pub a1: i32,
-    pub a2: i32,
+    b0: i32,
+    a1: i32,
+    a2: i32,
 }
 
 impl HighpassQ30 {
@@ -151,55 +158,158 @@ impl HighpassQ30 {
             a2: to_q30(a2),
         }))
     }
+
+    pub const fn b0(&self) -> i32 {
+        self.b0
+    }
+
+    pub const fn a1(&self) -> i32 {
+        self.a1
+    }
+
+    pub const fn a2(&self) -> i32 {
+        self.a2
+    }
+}
+
+/// [`HighpassQ30`] in the form [`HighpassTaps::step`] multiplies with: the feedback
+/// coefficients negated (exact: `a1 > -2³¹`, `|a2| ≤ 2³⁰`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(super) struct HighpassTaps {
+    b0: i32,
+    minus_a1: i32,
+    minus_a2: i32,
+}
+
+impl HighpassTaps {
+    #[inline]
+    pub(super) const fn new(c: &HighpassQ30) -> Self {
+        HighpassTaps {
+            b0: c.b0,
+            minus_a1: -c.a1,
+            minus_a2: -c.a2,
+        }
+    }
+
+    /// One biquad step on one channel's memory: `x` in ADC counts; the result in Q12 counts,
+    /// saturated to ±[`FILTERED_MAX`], with its magnitude.
+    ///
+    /// The formula (SPEC §1, module docs of [`crate::emg`]) is
+    /// `y = clamp((acc + 2²⁹) >> 30)` with `acc = b0·Σx·2¹² − a1·y1 − a2·y2`. Multiplied by
+    /// 4 inside the floor, that is the high word `h` of
+    /// `2³¹ + b0·(Σx·2¹⁴) + (−a1)·(4·y1) + (−a2)·(4·y2)`: three 32×32→64 multiply-accumulates
+    /// and no 64-bit shift. Every factor fits `i32`: `|Σx| ≤ 131070`, so `Σx·2¹⁴ < 2³¹`;
+    /// `|y| ≤ FILTERED_MAX < 2²⁹`, so `|4y| < 2³¹`. No `i64` overflow: with `|b0|, |a2| ≤
+    /// 2³⁰` and `|a1| < 2³¹` ([`HighpassQ30`]) the sum stays below `2⁶¹ + 2⁶² + 2⁶¹ = 2⁶³`
+    /// by more than 2⁴⁴, so `h` is the exact floor and `|h| < 2³¹ − 2¹²`.
+    ///
+    /// The clamp is `clamp(h, 0, M) − clamp(−h, 0, M)` (`M` = [`FILTERED_MAX`]; one of the
+    /// two is 0), two unsigned saturations on Cortex-M, and their sum is `|y|`.
+    #[inline(always)]
+    pub(super) fn step(&self, m: &mut HighpassMemory, x: i16) -> Filtered {
+        let HighpassMemory { x1, x2, y1x4, y2x4 } = *m;
+        let x = i32::from(x);
+        let x_sum = x - 2 * x1 + x2;
+        m.x1 = x;
+        m.x2 = x1;
+        let acc = (1i64 << 31)
+            + i64::from(self.b0) * i64::from(x_sum << (FILTERED_FRAC_BITS + 2))
+            + i64::from(self.minus_a1) * i64::from(y1x4)
+            + i64::from(self.minus_a2) * i64::from(y2x4);
+        let h = (acc >> 32) as i32;
+        let above = h.clamp(0, FILTERED_MAX);
+        let below = (-h).clamp(0, FILTERED_MAX);
+        let y = above - below;
+        m.y1x4 = 4 * y;
+        m.y2x4 = y1x4;
+        Filtered {
+            value: y,
+            // Both in [0, FILTERED_MAX], at most one non-zero: the sum is |y|.
+            magnitude: (above + below) as u32,
+        }
+    }
+}
+
+/// One filtered sample (Q12 counts) and its magnitude, which the iEMG sums.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(super) struct Filtered {
+    pub(super) value: i32,
+    pub(super) magnitude: u32,
+}
+
+/// One channel's filter memory: the last two inputs (ADC counts) and the last two outputs
+/// times 4 (Q12 counts), the factors the accumulator of [`HighpassTaps::step`] takes.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub(super) struct HighpassMemory {
+    x1: i32,
+    x2: i32,
+    y1x4: i32,
+    y2x4: i32,
+}
+
+impl HighpassMemory {
+    pub(super) const ZERO: HighpassMemory = HighpassMemory {
+        x1: 0,
+        x2: 0,
+        y1x4: 0,
+        y2x4: 0,
+    };
+
+    /// One step of the high-pass with `taps`, or the pass-through (`x` in Q12) when it is
+    /// off.
+    #[inline(always)]
+    pub(super) fn process(&mut self, taps: Option<&HighpassTaps>, x: i16) -> Filtered {
+        match taps {
+            Some(t) => t.step(self, x),
+            None => {
+                let value = i32::from(x) << FILTERED_FRAC_BITS;
+                self.y1x4 = 4 * value;
+                Filtered {
+                    value,
+                    magnitude: value.unsigned_abs(),
+                }
+            }
+        }
+    }
+
+    /// The last output, Q12 counts (0 before the first sample).
+    #[inline]
+    pub(super) fn last_output(&self) -> i32 {
+        // y1x4 = 4·y exactly: the shift is exact.
+        self.y1x4 >> 2
+    }
 }
 
 /// One channel's fixed-point high-pass (direct form I). With no coefficients it passes the
 /// input through, converted to Q12.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Highpass {
-    coeffs: Option<HighpassQ30>,
-    x1: i16,
-    x2: i16,
-    y1: i32,
-    y2: i32,
+    taps: Option<HighpassTaps>,
+    memory: HighpassMemory,
 }
 
 impl Highpass {
     pub const fn new(coeffs: Option<HighpassQ30>) -> Self {
+        let taps = match &coeffs {
+            Some(c) => Some(HighpassTaps::new(c)),
+            None => None,
+        };
         Highpass {
-            coeffs,
-            x1: 0,
-            x2: 0,
-            y1: 0,
-            y2: 0,
+            taps,
+            memory: HighpassMemory::ZERO,
         }
     }
 
-    /// Filters one sample (ADC counts) into Q12 counts, saturated to ±[`FILTERED_MAX`].
+    /// Filters one sample (ADC counts) into Q12 counts, saturated to ±[`FILTERED_MAX`]
+    /// (formula and overflow bound: [`HighpassTaps::step`]).
     #[inline]
     pub fn process(&mut self, x: i16) -> i32 {
-        let Some(c) = self.coeffs else {
-            return i32::from(x) << FILTERED_FRAC_BITS;
-        };
-        // No overflow (proof in the module docs of `crate::emg`): |x_sum| ≤ 2¹⁷, the input
-        // term < 2⁵⁹, the feedback terms ≤ 2⁶⁰ + 2⁵⁹, so |acc| < 2⁶¹.
-        let x_sum = i64::from(x) - 2 * i64::from(self.x1) + i64::from(self.x2);
-        let acc = i64::from(c.b0) * x_sum * (1 << FILTERED_FRAC_BITS)
-            - i64::from(c.a1) * i64::from(self.y1)
-            - i64::from(c.a2) * i64::from(self.y2);
-        let rounded = (acc + (1 << (HP_COEFF_FRAC_BITS - 1))) >> HP_COEFF_FRAC_BITS;
-        // Lossless after the clamp into ±FILTERED_MAX.
-        let y = rounded.clamp(-i64::from(FILTERED_MAX), i64::from(FILTERED_MAX)) as i32;
-        self.x2 = self.x1;
-        self.x1 = x;
-        self.y2 = self.y1;
-        self.y1 = y;
-        y
+        self.memory.process(self.taps.as_ref(), x).value
     }
 
     /// Clears the filter's memory (as after power-up).
     pub fn reset(&mut self) {
-        *self = Highpass::new(self.coeffs);
+        self.memory = HighpassMemory::ZERO;
     }
 }
 
@@ -352,11 +462,11 @@ mod tests {
         let k = (core::f64::consts::PI * 50.0 / 2667.683).tan();
         let norm = 1.0 + 2f64.sqrt() * k + k * k;
         let q = |v: f64| (v * 2f64.powi(30)).round() as i32;
-        assert_eq!(c.b0, q(1.0 / norm));
-        assert_eq!(c.a1, q(2.0 * (k * k - 1.0) / norm));
-        assert_eq!(c.a2, q((1.0 - 2f64.sqrt() * k + k * k) / norm));
-        assert!((f64::from(c.b0) / 2f64.powi(30) - 0.9201).abs() < 1e-4);
-        assert!((f64::from(c.a1) / 2f64.powi(30) + 1.8338).abs() < 1e-4);
+        assert_eq!(c.b0(), q(1.0 / norm));
+        assert_eq!(c.a1(), q(2.0 * (k * k - 1.0) / norm));
+        assert_eq!(c.a2(), q((1.0 - 2f64.sqrt() * k + k * k) / norm));
+        assert!((f64::from(c.b0()) / 2f64.powi(30) - 0.9201).abs() < 1e-4);
+        assert!((f64::from(c.a1()) / 2f64.powi(30) + 1.8338).abs() < 1e-4);
     }
 
     #[test]
@@ -493,5 +603,195 @@ mod tests {
         f.process(5.0);
         f.reset();
         assert_eq!(f.process(1000.0), first);
+    }
+
+    /// The biquad step as first written (Q12 state, `i64` accumulator, rounding shift by
+    /// 30, `i64` clamp): the reference [`HighpassTaps::step`] must equal bit for bit.
+    fn reference_step(c: &HighpassQ30, x: i16, x1: i16, x2: i16, y1: i32, y2: i32) -> i32 {
+        let x_sum = i64::from(x) - 2 * i64::from(x1) + i64::from(x2);
+        let acc = i64::from(c.b0) * x_sum * (1 << FILTERED_FRAC_BITS)
+            - i64::from(c.a1) * i64::from(y1)
+            - i64::from(c.a2) * i64::from(y2);
+        let rounded = (acc + (1 << (HP_COEFF_FRAC_BITS - 1))) >> HP_COEFF_FRAC_BITS;
+        rounded.clamp(-i64::from(FILTERED_MAX), i64::from(FILTERED_MAX)) as i32
+    }
+
+    /// One step of the kernel from an explicit state; checks the memory it leaves too.
+    fn kernel_step(c: &HighpassQ30, x: i16, x1: i16, x2: i16, y1: i32, y2: i32) -> i32 {
+        let mut m = HighpassMemory {
+            x1: i32::from(x1),
+            x2: i32::from(x2),
+            y1x4: 4 * y1,
+            y2x4: 4 * y2,
+        };
+        let out = HighpassTaps::new(c).step(&mut m, x);
+        assert_eq!(out.magnitude, out.value.unsigned_abs());
+        let expected = HighpassMemory {
+            x1: i32::from(x),
+            x2: i32::from(x1),
+            y1x4: 4 * out.value,
+            y2x4: 4 * y1,
+        };
+        assert_eq!(m, expected);
+        assert_eq!(m.last_output(), out.value);
+        out.value
+    }
+
+    /// Coefficients at the edges of what a design can hold (`0 ≤ b0, a2 ≤ 2³⁰`,
+    /// `-2³¹ < a1 ≤ 0`), and designed ones.
+    fn coefficient_sets() -> Vec<HighpassQ30> {
+        let mut sets = vec![
+            HighpassQ30 {
+                b0: 1 << 30,
+                a1: i32::MIN + 1,
+                a2: 1 << 30,
+            },
+            HighpassQ30 {
+                b0: 1 << 30,
+                a1: 0,
+                a2: 0,
+            },
+            HighpassQ30 {
+                b0: 0,
+                a1: i32::MIN + 1,
+                a2: 0,
+            },
+            HighpassQ30 {
+                b0: 1,
+                a1: -1,
+                a2: 1,
+            },
+            HighpassQ30 {
+                b0: 0,
+                a1: 0,
+                a2: 0,
+            },
+        ];
+        for (rate, cut) in [
+            (2_667_683, 50),
+            (2_667_683, 666),
+            (1_000_000, 1),
+            (200_000, 50),
+        ] {
+            sets.push(HighpassQ30::design(rate, cut).unwrap().unwrap());
+        }
+        sets
+    }
+
+    #[test]
+    fn kernel_equals_the_reference_formula_on_random_and_extreme_states() {
+        use rand::{RngExt, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(30);
+        let edge_x = [i16::MIN, i16::MIN + 1, -1, 0, 1, i16::MAX - 1, i16::MAX];
+        let edge_y = [
+            -FILTERED_MAX,
+            -FILTERED_MAX + 1,
+            -1,
+            0,
+            1,
+            FILTERED_MAX - 1,
+            FILTERED_MAX,
+        ];
+        let mut sets = coefficient_sets();
+        for _ in 0..200 {
+            sets.push(HighpassQ30 {
+                b0: rng.random_range(0..=1 << 30),
+                a1: rng.random_range(i32::MIN + 1..=0),
+                a2: rng.random_range(0..=1 << 30),
+            });
+        }
+        let mut saturated = 0;
+        for c in &sets {
+            // Every combination of edge values (saturates both ways for large coefficients).
+            for &x in &edge_x {
+                for &x1 in &edge_x {
+                    for &x2 in &edge_x {
+                        for &y1 in &edge_y {
+                            for &y2 in &edge_y {
+                                let r = reference_step(c, x, x1, x2, y1, y2);
+                                saturated += usize::from(r.abs() == FILTERED_MAX);
+                                assert_eq!(kernel_step(c, x, x1, x2, y1, y2), r, "{c:?}");
+                            }
+                        }
+                    }
+                }
+            }
+            for _ in 0..2_000 {
+                let (x, x1, x2) = (rng.random(), rng.random(), rng.random());
+                let y1 = rng.random_range(-FILTERED_MAX..=FILTERED_MAX);
+                let y2 = rng.random_range(-FILTERED_MAX..=FILTERED_MAX);
+                let r = reference_step(c, x, x1, x2, y1, y2);
+                assert_eq!(kernel_step(c, x, x1, x2, y1, y2), r, "{c:?}");
+            }
+        }
+        // Both clamp bounds were exercised.
+        assert!(saturated > 1000, "{saturated}");
+    }
+
+    #[test]
+    fn kernel_equals_the_reference_formula_for_every_input_sum() {
+        // Every x − 2·x1 + x2 from −131070 to 131070, at the largest coefficients and the
+        // paper's filter, with feedback of both signs.
+        let paper = HighpassQ30::design(2_667_683, 50).unwrap().unwrap();
+        for c in [coefficient_sets()[0], paper] {
+            for sum in -131_070i32..=131_070 {
+                let x1 = (-sum / 2).clamp(-32768, 32767);
+                let rest = sum + 2 * x1;
+                let x = (rest / 2).clamp(-32768, 32767);
+                let (x, x1, x2) = (x as i16, x1 as i16, i16::try_from(rest - x).unwrap());
+                assert_eq!(i32::from(x) - 2 * i32::from(x1) + i32::from(x2), sum);
+                for (y1, y2) in [(12_345, -67_890), (-FILTERED_MAX, FILTERED_MAX), (0, 0)] {
+                    let r = reference_step(&c, x, x1, x2, y1, y2);
+                    assert_eq!(kernel_step(&c, x, x1, x2, y1, y2), r, "{c:?} {sum}");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn streams_equal_the_reference_formula() {
+        use rand::{RngExt, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(31);
+        for c in coefficient_sets() {
+            let mut hp = Highpass::new(Some(c));
+            let (mut x1, mut x2, mut y1, mut y2) = (0i16, 0i16, 0i32, 0i32);
+            for n in 0..20_000 {
+                let x = match n / 5000 {
+                    0 => rng.random(),
+                    1 => {
+                        if (n / 7) % 2 == 0 {
+                            i16::MAX
+                        } else {
+                            i16::MIN
+                        }
+                    }
+                    _ => rng.random_range(-8192..=8191),
+                };
+                let y = reference_step(&c, x, x1, x2, y1, y2);
+                assert_eq!(hp.process(x), y, "{c:?} n {n}");
+                (x2, x1, y2, y1) = (x1, x, y1, y);
+            }
+        }
+    }
+
+    #[test]
+    fn every_design_keeps_the_kernel_s_coefficient_bounds() {
+        for rate in [
+            2_667_683u32,
+            1_000_000,
+            200_000,
+            4_000_000,
+            2_000_000,
+            100_001,
+        ] {
+            for cut in 1..=(rate / 4000) as u16 {
+                let Ok(Some(c)) = HighpassQ30::design(rate, cut) else {
+                    continue;
+                };
+                assert!((0..=1 << 30).contains(&c.b0()), "{rate} {cut}: {c:?}");
+                assert!(c.a1() > i32::MIN && c.a1() <= 0, "{rate} {cut}: {c:?}");
+                assert!((0..=1 << 30).contains(&c.a2()), "{rate} {cut}: {c:?}");
+            }
+        }
     }
 }

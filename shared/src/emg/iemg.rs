@@ -12,9 +12,15 @@ pub const IEMG_FRAC_BITS: u32 = 4;
 /// rounded to Q4. At most 2²¹ + 1 for any filtered sample (|y| ≤ 2²⁹).
 #[inline]
 pub fn iemg_term(filtered_q12: i32) -> u32 {
+    iemg_term_of_magnitude(filtered_q12.unsigned_abs())
+}
+
+/// [`iemg_term`] from `|y|` (Q12), for a caller that has the magnitude already.
+#[inline]
+pub fn iemg_term_of_magnitude(magnitude_q12: u32) -> u32 {
     const DROP: u32 = FILTERED_FRAC_BITS - IEMG_FRAC_BITS;
     // |y| ≤ 2³¹ even for i32::MIN, so the rounding add cannot overflow u32.
-    (filtered_q12.unsigned_abs() + (1 << (DROP - 1))) >> DROP
+    (magnitude_q12 + (1 << (DROP - 1))) >> DROP
 }
 
 /// Eq. 21 step in f32: the running sum plus `|y|`.

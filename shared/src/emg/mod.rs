@@ -41,7 +41,12 @@
 //!   `|y| ≤ 2²⁹` add at most 2⁶⁰ + 2⁵⁹: the `i64` accumulator stays below 2⁶¹. The new output
 //!   is saturated to ±[`FILTERED_MAX`] (131072 counts, 4× the `i16` range); the filter's L1
 //!   gain is below 2.5 for every valid design, so saturation never triggers for `i16` input and
-//!   is only a safety net.
+//!   is only a safety net. The firmware computes the same rounding as the high word of 4× the
+//!   accumulator (no 64-bit shift; [`Highpass::process`] has the bound for that form).
+//! - **Frames per tick**: [`FeatureExtractor::push_sums`] is the per-sample part (filters and
+//!   window sums); the Eq. 23/25 scaling ([`FeatureExtractor::update_frame`]) depends on the
+//!   window sums alone, so the firmware runs it once per control tick, out of the sample
+//!   interrupt, with the same frame as scaling at every window.
 //! - **iEMG in Q4**: `|y|` is rounded from Q12 to Q4 before summing, keeping the sum a `u32`
 //!   with one add per sample. The error, at most TEMG/32 counts per window, is 0.125 Q2.14
 //!   LSB of a feature at `iemgmax = 1` and 1.25 LSB at `iemgmax = −0.8` (paper parameters).
@@ -67,14 +72,14 @@ pub mod schedule;
 mod chain_tests;
 
 pub use calibrate::{CalibrationError, Calibrator, IEMGMAX_FLOOR};
-pub use extractor::{FeatureExtractor, FeatureExtractorF32};
+pub use extractor::{FeatureExtractor, FeatureExtractorF32, PerChannel};
 pub use highpass::{
     FILTERED_FRAC_BITS, FILTERED_MAX, HP_COEFF_FRAC_BITS, Highpass, HighpassCoeffsF32, HighpassF32,
     HighpassQ30, MAX_RATE_PER_CUTOFF,
 };
 pub use iemg::{
     FrameScaler, IEMG_FRAC_BITS, IemgWindow, IemgWindowF32, Multiplier, iemg_add_f32, iemg_sum_f32,
-    iemg_term, normalise_f32, scale_f32,
+    iemg_term, iemg_term_of_magnitude, normalise_f32, scale_f32,
 };
 pub use schedule::{ScheduleError, TickSchedule, tick_sample_index};
 

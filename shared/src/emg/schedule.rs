@@ -53,16 +53,26 @@ pub fn tick_sample_index(rate_mhz: u32, period_us: u32, k: u64) -> u64 {
 }
 
 /// The streaming schedule: call [`TickSchedule::on_sample`] once per sample.
+///
+/// With `step = period_us · rate_mhz = Q·10⁹ + R`, the remainder `k·step − n·10⁹` of the
+/// module docs is at most 10⁹ exactly on tick samples; between two ticks it falls by 10⁹ a
+/// sample, so the gap is `Q` or `Q + 1` samples and follows from the remainder at the last
+/// tick alone. The per-sample work is one countdown; the remainder is updated on ticks.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
 pub struct TickSchedule {
     rate_mhz: u32,
     period_us: u32,
-    /// `period_us · rate_mhz` (< 2⁶⁴: a product of two u32).
-    step: u64,
-    /// `k · step - (samples so far) · 10⁹` for the next tick `k`: in `(0, step]`.
-    remaining: u64,
-    samples: u64,
+    /// `Q = step / 10⁹` (≥ 1: `step ≥ 10⁹`).
+    step_samples: u64,
+    /// `R = step mod 10⁹`.
+    step_rest: u32,
+    /// Samples without a tick before the next tick's sample: `countdown_high · 2³² +
+    /// countdown_low`, split so that the usual sample tests and decrements one word.
+    countdown_low: u32,
+    countdown_high: u32,
+    /// `k · step − n_k · 10⁹` for the next tick `k` on its sample `n_k`: in `(0, 10⁹]`.
+    tick_rest: u32,
     ticks: u64,
 }
 
@@ -78,35 +88,66 @@ impl TickSchedule {
         if step < PER_SAMPLE {
             return Err(ScheduleError::PeriodShorterThanSample);
         }
-        Ok(TickSchedule {
+        let mut s = TickSchedule {
             rate_mhz,
             period_us,
-            step,
-            remaining: step,
-            samples: 0,
+            step_samples: step / PER_SAMPLE,
+            // < 10⁹: fits u32.
+            step_rest: (step % PER_SAMPLE) as u32,
+            countdown_low: 0,
+            countdown_high: 0,
+            tick_rest: 0,
             ticks: 0,
-        })
+        };
+        s.reset();
+        Ok(s)
+    }
+
+    /// Sets the countdown and remainder for a tick whose remainder before its first
+    /// sample is `(Q − 1)·10⁹ + rest`, `0 < rest < 2·10⁹`.
+    #[inline]
+    fn schedule_next(&mut self, rest: u32) {
+        // 10⁹ fits u32.
+        let one = PER_SAMPLE as u32;
+        let countdown = if rest <= one {
+            self.tick_rest = rest;
+            self.step_samples - 1
+        } else {
+            self.tick_rest = rest - one;
+            self.step_samples
+        };
+        // Split into words: truncation intended.
+        self.countdown_low = countdown as u32;
+        self.countdown_high = (countdown >> 32) as u32;
+    }
+
+    fn countdown(&self) -> u64 {
+        u64::from(self.countdown_high) << 32 | u64::from(self.countdown_low)
     }
 
     /// Advances by one sample; `true` when a control tick falls on it.
     #[inline]
     pub fn on_sample(&mut self) -> bool {
-        // Counters: 2⁶⁴ samples never happen; wrapping only to stay panic-free.
-        self.samples = self.samples.wrapping_add(1);
-        if self.remaining > PER_SAMPLE {
-            self.remaining -= PER_SAMPLE;
+        if self.countdown_low != 0 {
+            self.countdown_low -= 1;
             return false;
         }
-        // remaining ≤ 10⁹ ≤ step: the next tick's remainder is step - (10⁹ - remaining),
-        // in (step - 10⁹, step], computed without overflow.
-        self.remaining = self.step - (PER_SAMPLE - self.remaining);
+        if self.countdown_high != 0 {
+            self.countdown_high -= 1;
+            self.countdown_low = u32::MAX;
+            return false;
+        }
+        // The next remainder before its first sample is step − 10⁹ + tick_rest
+        // = (Q − 1)·10⁹ + R + tick_rest, and 0 < R + tick_rest < 2·10⁹ < 2³².
+        self.schedule_next(self.step_rest + self.tick_rest);
+        // Counter: 2⁶⁴ ticks never happen; wrapping only to stay panic-free.
         self.ticks = self.ticks.wrapping_add(1);
         true
     }
 
-    /// Samples seen.
+    /// Samples seen: those before the next tick's sample less the countdown.
     pub fn samples(&self) -> u64 {
-        self.samples
+        self.tick_sample_index(self.ticks.wrapping_add(1)) - 1 - self.countdown()
     }
 
     /// Ticks fired.
@@ -121,8 +162,8 @@ impl TickSchedule {
 
     /// Back to before the first sample.
     pub fn reset(&mut self) {
-        self.remaining = self.step;
-        self.samples = 0;
+        // Before the first sample the remainder is step = (Q − 1)·10⁹ + (R + 10⁹).
+        self.schedule_next(self.step_rest + PER_SAMPLE as u32);
         self.ticks = 0;
     }
 }
@@ -208,5 +249,40 @@ mod tests {
         assert_eq!((s.samples(), s.ticks()), (0, 0));
         let first = (1..=30).find(|_| s.on_sample());
         assert_eq!(first, Some(27));
+    }
+
+    #[test]
+    fn countdown_crosses_its_word_boundary() {
+        // 2³² and more samples per tick only with absurd parameters, so the high word is
+        // tested by starting a countdown near the boundary: 2³² + 1 samples to go.
+        let mut s = TickSchedule::new(u32::MAX, u32::MAX).unwrap();
+        s.countdown_high = 1;
+        s.countdown_low = 1;
+        assert_eq!(s.countdown(), (1 << 32) + 1);
+        assert!(!s.on_sample());
+        assert_eq!(s.countdown(), 1 << 32);
+        assert!(!s.on_sample());
+        assert_eq!((s.countdown_high, s.countdown_low), (0, u32::MAX));
+        s.countdown_low = 1;
+        assert!(!s.on_sample());
+        assert!(s.on_sample());
+        assert_eq!(s.ticks(), 1);
+        // The next countdown is the full gap, split into both words.
+        let step = u64::from(u32::MAX) * u64::from(u32::MAX);
+        let gap = s.countdown() + 1;
+        assert!(
+            gap == step / PER_SAMPLE || gap == step / PER_SAMPLE + 1,
+            "{gap}"
+        );
+        assert!(s.countdown_high > 0);
+    }
+
+    #[test]
+    fn samples_counts_every_sample_between_ticks() {
+        let mut s = TickSchedule::new(2_667_683, DEFAULT_CONTROL_PERIOD_US).unwrap();
+        for n in 1..=1_000u64 {
+            s.on_sample();
+            assert_eq!(s.samples(), n);
+        }
     }
 }
