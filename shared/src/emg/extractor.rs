@@ -4,8 +4,12 @@
 
 use core::ops::Deref;
 
-use super::highpass::{HighpassCoeffsF32, HighpassF32, HighpassMemory, HighpassQ30, HighpassTaps};
-use super::iemg::{FrameScaler, iemg_add_f32, iemg_term_of_magnitude, normalise_f32, scale_f32};
+use super::highpass::{
+    Filtered, HighpassCoeffsF32, HighpassF32, HighpassMemory, HighpassQ30, HighpassTaps,
+};
+use super::iemg::{
+    FeatureScaler, FrameScaler, iemg_add_f32, iemg_term_of_magnitude, normalise_f32, scale_f32,
+};
 use super::{FeatureParams, FeatureParamsError, MAX_CHANNELS};
 
 /// One value per channel in use, returned by value (it is computed when asked for); reads
@@ -47,7 +51,10 @@ pub struct FeatureExtractor {
     running: [u32; MAX_CHANNELS],
     /// The latest complete window's sums, Q4 counts.
     sums: [u32; MAX_CHANNELS],
+    /// Eq. 23 (`latest_iemg_nm`).
     scaler: FrameScaler,
+    /// Eq. 23 + 25, the frame.
+    features: FeatureScaler,
     frame: [i16; MAX_CHANNELS],
 }
 
@@ -56,6 +63,7 @@ impl FeatureExtractor {
     pub fn new(params: &FeatureParams) -> Result<Self, FeatureParamsError> {
         params.validate()?;
         let coeffs = HighpassQ30::design(params.rate_mhz, params.highpass_hz)?;
+        let scaler = FrameScaler::new(params);
         Ok(FeatureExtractor {
             channels: params.used_channels(),
             temg: u32::from(params.temg),
@@ -65,7 +73,8 @@ impl FeatureExtractor {
             filters: [HighpassMemory::ZERO; MAX_CHANNELS],
             running: [0; MAX_CHANNELS],
             sums: [0; MAX_CHANNELS],
-            scaler: FrameScaler::new(params),
+            scaler,
+            features: FeatureScaler::new(&scaler),
             frame: [0; MAX_CHANNELS],
         })
     }
@@ -89,14 +98,9 @@ impl FeatureExtractor {
     /// firmware: once per control tick, out of the sample interrupt).
     #[inline]
     pub fn push_sums(&mut self, sample: &[i16]) -> bool {
-        let Some(sample) = sample.get(..self.channels) else {
-            return self.push_sums_padded(sample);
-        };
-        let taps = self.taps.as_ref();
-        for ((filter, sum), &x) in self.filters.iter_mut().zip(&mut self.running).zip(sample) {
-            let y = filter.process(taps, x);
-            // At most TEMG_MAX · (2²¹ + 1) < 2²⁸: no overflow.
-            *sum += iemg_term_of_magnitude(y.magnitude);
+        match sample.get(..self.channels) {
+            Some(sample) => self.add_sample(sample),
+            None => self.add_short_sample(sample),
         }
         self.countdown -= 1;
         if self.countdown != 0 {
@@ -110,16 +114,39 @@ impl FeatureExtractor {
         true
     }
 
-    /// [`FeatureExtractor::push_sums`] for a sample shorter than the channel count: the
-    /// missing channels read as 0.
+    /// Filters one sample of exactly the channel count into the open window.
+    #[inline(always)]
+    fn add_sample(&mut self, sample: &[i16]) {
+        let channels = self.filters.iter_mut().zip(&mut self.running).zip(sample);
+        // At most TEMG_MAX · (2²¹ + 1) < 2²⁸ in a sum: no overflow.
+        match &self.taps {
+            Some(taps) => {
+                for ((filter, sum), &x) in channels {
+                    *sum += iemg_term_of_magnitude(taps.step(filter, x).magnitude);
+                }
+            }
+            None => {
+                for ((filter, sum), &x) in channels {
+                    *sum += iemg_term_of_magnitude(filter.pass(x).magnitude);
+                }
+            }
+        }
+    }
+
+    /// [`FeatureExtractor::add_sample`] for a sample shorter than the channel count, the
+    /// missing channels read as 0: out of line and compact, as the sample path does not take
+    /// it.
     #[cold]
     #[inline(never)]
-    fn push_sums_padded(&mut self, sample: &[i16]) -> bool {
-        let mut padded = [0i16; MAX_CHANNELS];
-        for (dst, &src) in padded.iter_mut().zip(sample) {
-            *dst = src;
+    fn add_short_sample(&mut self, sample: &[i16]) {
+        let taps = self.taps.as_ref();
+        for ch in 0..self.channels {
+            let x = sample.get(ch).copied().unwrap_or(0);
+            if let (Some(filter), Some(sum)) = (self.filters.get_mut(ch), self.running.get_mut(ch))
+            {
+                *sum += iemg_term_of_magnitude(filter_one(taps, filter, x).magnitude);
+            }
         }
-        self.push_sums(&padded)
     }
 
     /// Scales the latest window sums into the feature frame (Eq. 23 and 25) and returns it.
@@ -128,7 +155,7 @@ impl FeatureExtractor {
     pub fn update_frame(&mut self) -> &[i16] {
         if self.framed {
             for (ch, (value, &sum)) in self.frame.iter_mut().zip(&self.sums).enumerate() {
-                *value = self.scaler.feature(ch, sum);
+                *value = self.features.feature(ch, sum);
             }
         }
         &self.frame[..self.channels]
@@ -186,6 +213,12 @@ impl FeatureExtractor {
         self.sums = [0; MAX_CHANNELS];
         self.frame = [0; MAX_CHANNELS];
     }
+}
+
+/// One channel's step, out of line (for [`FeatureExtractor::add_short_sample`]).
+#[inline(never)]
+fn filter_one(taps: Option<&HighpassTaps>, filter: &mut HighpassMemory, x: i16) -> Filtered {
+    filter.process(taps, x)
 }
 
 /// The f32 reference chain: f32 high-pass, f32 sums, f32 Eq. 23 and 25. Samples are in any

@@ -255,20 +255,23 @@ impl HighpassMemory {
         y2x4: 0,
     };
 
-    /// One step of the high-pass with `taps`, or the pass-through (`x` in Q12) when it is
-    /// off.
+    /// One step of the high-pass with `taps`, or the pass-through when it is off.
     #[inline(always)]
     pub(super) fn process(&mut self, taps: Option<&HighpassTaps>, x: i16) -> Filtered {
         match taps {
             Some(t) => t.step(self, x),
-            None => {
-                let value = i32::from(x) << FILTERED_FRAC_BITS;
-                self.y1x4 = 4 * value;
-                Filtered {
-                    value,
-                    magnitude: value.unsigned_abs(),
-                }
-            }
+            None => self.pass(x),
+        }
+    }
+
+    /// The high-pass off: `x` in Q12 (remembered as the last output).
+    #[inline(always)]
+    pub(super) fn pass(&mut self, x: i16) -> Filtered {
+        let value = i32::from(x) << FILTERED_FRAC_BITS;
+        self.y1x4 = 4 * value;
+        Filtered {
+            value,
+            magnitude: value.unsigned_abs(),
         }
     }
 

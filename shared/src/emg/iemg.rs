@@ -168,6 +168,134 @@ impl Multiplier {
     }
 }
 
+impl Multiplier {
+    /// `min(self.apply(s), limit)` for every `s`, precomputed ([`ClampedMultiplier`]).
+    pub fn clamped(self, limit: u16) -> ClampedMultiplier {
+        ClampedMultiplier::new(self, limit)
+    }
+}
+
+/// `min(m.apply(s), limit)` of a [`Multiplier`] `m`, the same value for every `u32` sum, in a
+/// form for a 32-bit core: one 32×64-bit multiply-add, the high word and a constant shift,
+/// instead of a saturating add and a variable 64-bit shift.
+///
+/// `apply(s) = floor(P / 2^shift)` with `P = s·mul + 2^(shift−1)` (saturated at 2⁶⁴ − 1) is
+/// non-decreasing in `s`. Up to `last_exact`, the largest `s` with `P < 2⁶⁴` and
+/// `apply(s) < limit`, it is the high word of `s·wide + add` shifted right by `high_shift`:
+/// for `shift ≥ 32`, `wide = mul`, `add = 2^(shift−1)`, `high_shift = shift − 32` (a floor of
+/// a floor); for `shift < 32`, `wide = mul·2^(32−shift)`, `add = 2^(shift−1)·2^(32−shift)`,
+/// `high_shift = 0` (`P` scaled up to 32 fractional bits; `P·2^(32−shift) < limit·2³²`, no
+/// overflow). Past `last_exact` every result is the same: `limit` if the clamp is reached
+/// before `P` saturates, else the saturated value (which, `apply` being non-decreasing, is
+/// then below `limit` for every `s`): in both cases `min(apply(u32::MAX), limit)`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub struct ClampedMultiplier {
+    wide: u64,
+    add: u64,
+    last_exact: u32,
+    high_shift: u8,
+    beyond: u16,
+}
+
+impl ClampedMultiplier {
+    fn new(m: Multiplier, limit: u16) -> ClampedMultiplier {
+        let shift = u32::from(m.shift);
+        let half = (1u64 << shift) >> 1;
+        let (wide, add, high_shift) = if shift >= 32 {
+            // shift ≤ 63: high_shift fits u8.
+            (u64::from(m.mul), half, (shift - 32) as u8)
+        } else {
+            (u64::from(m.mul) << (32 - shift), half << (32 - shift), 0)
+        };
+        let limit_u64 = u64::from(limit);
+        let exact = |s: u32| {
+            u64::from(s)
+                .checked_mul(u64::from(m.mul))
+                .and_then(|p| p.checked_add(half))
+                .is_some()
+                && m.apply(s) < limit_u64
+        };
+        // `exact` holds for 0 (apply(0) = half >> shift = 0 < limit, or limit = 0) and then
+        // for a prefix of the sums: binary search for its end.
+        let last_exact = if !exact(0) {
+            // Only for limit 0: every result is min(…, 0) = 0, which `beyond` gives.
+            None
+        } else if exact(u32::MAX) {
+            Some(u32::MAX)
+        } else {
+            let (mut lo, mut hi) = (0u32, u32::MAX);
+            // Invariant: exact(lo), !exact(hi).
+            while hi - lo > 1 {
+                let mid = lo + (hi - lo) / 2;
+                if exact(mid) {
+                    lo = mid;
+                } else {
+                    hi = mid;
+                }
+            }
+            Some(lo)
+        };
+        // ≤ limit after the min: fits u16.
+        let beyond = m.apply(u32::MAX).min(limit_u64) as u16;
+        match last_exact {
+            Some(last_exact) => ClampedMultiplier {
+                wide,
+                add,
+                last_exact,
+                high_shift,
+                beyond,
+            },
+            // No sum takes the exact path: `last_exact = 0` would send 0 there, so 0 goes
+            // through `beyond` by a multiplier that computes 0 for it too.
+            None => ClampedMultiplier {
+                wide: 0,
+                add: 0,
+                last_exact: 0,
+                high_shift: 0,
+                beyond,
+            },
+        }
+    }
+
+    /// `min(m.apply(sum), limit)`.
+    #[inline]
+    pub fn apply(&self, sum: u32) -> u32 {
+        if sum > self.last_exact {
+            return u32::from(self.beyond);
+        }
+        // No overflow for sum ≤ last_exact (type docs); the high word, truncation intended.
+        let scaled = u64::from(sum) * self.wide + self.add;
+        ((scaled >> 32) as u32) >> self.high_shift
+    }
+}
+
+/// Eq. 25 after Eq. 23 per channel, as [`FrameScaler::feature`] computes it, with
+/// [`ClampedMultiplier`]s: the control tick's frame scaling.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct FeatureScaler {
+    scale: [ClampedMultiplier; MAX_CHANNELS],
+}
+
+impl FeatureScaler {
+    pub fn new(scaler: &FrameScaler) -> FeatureScaler {
+        FeatureScaler {
+            // 2·ACT_ONE = 32768 fits u16.
+            scale: scaler.scale.map(|m| m.clamped(2 * ACT_ONE as u16)),
+        }
+    }
+
+    /// [`FrameScaler::feature`] of the same parameters, for every channel and sum.
+    #[inline]
+    pub fn feature(&self, channel: usize, sum_q4: u32) -> i16 {
+        let Some(m) = self.scale.get(channel) else {
+            return -ACT_ONE;
+        };
+        // ≤ 32768: the result is in [-16384, 16384].
+        (m.apply(sum_q4) as i32 - i32::from(ACT_ONE)) as i16
+    }
+}
+
 /// The per-frame fixed-point arithmetic of Eq. 23 and 25, precomputed per channel from a
 /// [`FeatureParams`]. Input: window sums in Q4 counts; output: Q2.14.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -353,6 +481,84 @@ mod tests {
                 let x = scale_f32(nm, params.iemgmax[ch]);
                 let diff = i32::from(s.feature(ch, sum)) - (x * 16384.0).round() as i32;
                 assert!(diff.abs() <= 1, "sum {sum} ch {ch}: {diff}");
+            }
+        }
+    }
+
+    /// `min(apply(s), limit)`, the definition [`ClampedMultiplier`] must equal.
+    fn clamped_reference(m: Multiplier, limit: u16, s: u32) -> u32 {
+        // ≤ limit after the min.
+        m.apply(s).min(u64::from(limit)) as u32
+    }
+
+    fn check_clamped(m: Multiplier, limit: u16, rng: &mut impl rand::RngExt) {
+        let c = m.clamped(limit);
+        let mut sums = vec![0, 1, 2, u32::MAX - 1, u32::MAX, 1 << 28, (1 << 28) - 1];
+        for edge in [c.last_exact, c.last_exact.saturating_add(1)] {
+            for d in 0..64 {
+                sums.push(edge.saturating_sub(d));
+                sums.push(edge.saturating_add(d));
+            }
+        }
+        sums.extend((0..200).map(|_| rng.random::<u32>()));
+        sums.extend((0..200).map(|_| rng.random::<u32>() >> rng.random_range(0..32)));
+        for s in sums {
+            assert_eq!(
+                c.apply(s),
+                clamped_reference(m, limit, s),
+                "{m:?} {limit} {s}"
+            );
+        }
+    }
+
+    #[test]
+    fn clamped_multiplier_equals_apply_then_min() {
+        use rand::SeedableRng;
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(23);
+        let limits = [0u16, 1, 2, 16384, 32768, 49151, u16::MAX];
+        // Every shift, including past MAX_SHIFT (where the sum saturates before the
+        // clamp), with edge and random multipliers.
+        for shift in 0..64u8 {
+            let mut muls = vec![0, 1, 2, 3, u32::MAX, u32::MAX - 1, 1 << 31, (1 << 31) + 1];
+            muls.extend((0..20).map(|_| rand::RngExt::random::<u32>(&mut rng)));
+            for mul in muls {
+                for limit in limits {
+                    check_clamped(Multiplier { mul, shift }, limit, &mut rng);
+                }
+            }
+        }
+        // The multipliers of real parameters.
+        for m in [0.75, 1e-5, 0.05, 3.0, 2048.0, 1e12, 4.9e-4] {
+            for limit in limits {
+                check_clamped(Multiplier::from_f64(m), limit, &mut rng);
+            }
+        }
+    }
+
+    #[test]
+    fn feature_scaler_equals_frame_scaler() {
+        let mut params = FeatureParams::paper_default(MAX_CHANNELS as u8);
+        params.iemgmax = [1.0, 0.0, -0.5, -0.999_999, 0.3, -0.9, 0.999, -0.8];
+        for (emgmax, temg) in [(8192, 5), (1, 1), (1, 64), (u16::MAX, 64), (300, 7)] {
+            params.emgmax = emgmax;
+            params.temg = temg;
+            let reference = FrameScaler::new(&params);
+            let fast = FeatureScaler::new(&reference);
+            for ch in 0..MAX_CHANNELS + 2 {
+                // Every sum a window can hold (< 2²⁸) in steps, the ends, and around each
+                // channel's clamp point.
+                let mut sums: Vec<u32> = (0..1u32 << 28).step_by(4099).collect();
+                sums.extend([u32::MAX, u32::MAX - 1, 1 << 28]);
+                if let Some(m) = fast.scale.get(ch) {
+                    sums.extend((0..512).map(|d| m.last_exact.saturating_sub(256) + d));
+                }
+                for s in sums {
+                    assert_eq!(
+                        fast.feature(ch, s),
+                        reference.feature(ch, s),
+                        "emgmax {emgmax} temg {temg} ch {ch} sum {s}"
+                    );
+                }
             }
         }
     }

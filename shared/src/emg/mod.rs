@@ -78,8 +78,9 @@ pub use highpass::{
     HighpassQ30, MAX_RATE_PER_CUTOFF,
 };
 pub use iemg::{
-    FrameScaler, IEMG_FRAC_BITS, IemgWindow, IemgWindowF32, Multiplier, iemg_add_f32, iemg_sum_f32,
-    iemg_term, iemg_term_of_magnitude, normalise_f32, scale_f32,
+    ClampedMultiplier, FeatureScaler, FrameScaler, IEMG_FRAC_BITS, IemgWindow, IemgWindowF32,
+    Multiplier, iemg_add_f32, iemg_sum_f32, iemg_term, iemg_term_of_magnitude, normalise_f32,
+    scale_f32,
 };
 pub use schedule::{ScheduleError, TickSchedule, tick_sample_index};
 
