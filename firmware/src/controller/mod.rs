@@ -315,16 +315,11 @@ where
     /// and the tick schedule; on a tick, the control step. Returns whether it ticked.
     #[inline]
     pub fn on_sample(&mut self, sample: &[i16], now_us: u64) -> bool {
-        let window = match self.active.as_mut() {
-            Some(active) => active.extractor.push_sums(sample),
-            None => false,
-        };
-        // Counted after the feature chain, so that its loop does not hold the counters'
-        // address in a register.
-        let counters = &mut self.counters;
-        counters.samples = counters.samples.wrapping_add(1);
-        if window {
-            counters.feature_frames = counters.feature_frames.wrapping_add(1);
+        self.counters.samples = self.counters.samples.wrapping_add(1);
+        if let Some(active) = self.active.as_mut()
+            && active.extractor.push_sums(sample)
+        {
+            self.counters.feature_frames = self.counters.feature_frames.wrapping_add(1);
         }
         let Some(schedule) = self.schedule.as_mut() else {
             return false;
