@@ -136,8 +136,8 @@ fn to_q30(v: f64) -> i32 {
 /// value has `0 ≤ b0 ≤ 2³⁰`, `-2³¹ < a1 ≤ 0` and `0 ≤ a2 ≤ 2³⁰`: `b0` and `a2` are
 /// quotients `(…)/norm` of a numerator not above `norm` (f64 rounding is monotone, so the
 /// quotient never exceeds 1.0), and `a1 + 2 = (4K² + 2√2·K)/norm ≥ 0.008` for every valid
-/// cut-off (`K = tan(π·fc/fs) ≥ tan(π/1000)`). [`Highpass::process`]'s accumulator bound
-/// rests on it.
+/// cut-off (`K = tan(π·fc/fs) ≥ tan(π/1000)`). The accumulator bound of
+/// [`Highpass::process`] rests on it.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
 pub struct HighpassQ30 {
@@ -172,8 +172,8 @@ impl HighpassQ30 {
     }
 }
 
-/// [`HighpassQ30`] in the form [`HighpassTaps::step`] multiplies with: the feedback
-/// coefficients negated (exact: `a1 > -2³¹`, `|a2| ≤ 2³⁰`).
+/// [`HighpassQ30`] in the form the step multiplies with: the feedback coefficients negated
+/// (exact: `a1 > -2³¹`, `|a2| ≤ 2³⁰`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub(super) struct HighpassTaps {
     b0: i32,
@@ -192,19 +192,8 @@ impl HighpassTaps {
     }
 
     /// One biquad step on one channel's memory: `x` in ADC counts; the result in Q12 counts,
-    /// saturated to ±[`FILTERED_MAX`], with its magnitude.
-    ///
-    /// The formula (SPEC §1, module docs of [`crate::emg`]) is
-    /// `y = clamp((acc + 2²⁹) >> 30)` with `acc = b0·Σx·2¹² − a1·y1 − a2·y2`. Multiplied by
-    /// 4 inside the floor, that is the high word `h` of
-    /// `2³¹ + b0·(Σx·2¹⁴) + (−a1)·(4·y1) + (−a2)·(4·y2)`: three 32×32→64 multiply-accumulates
-    /// and no 64-bit shift. Every factor fits `i32`: `|Σx| ≤ 131070`, so `Σx·2¹⁴ < 2³¹`;
-    /// `|y| ≤ FILTERED_MAX < 2²⁹`, so `|4y| < 2³¹`. No `i64` overflow: with `|b0|, |a2| ≤
-    /// 2³⁰` and `|a1| < 2³¹` ([`HighpassQ30`]) the sum stays below `2⁶¹ + 2⁶² + 2⁶¹ = 2⁶³`
-    /// by more than 2⁴⁴, so `h` is the exact floor and `|h| < 2³¹ − 2¹²`.
-    ///
-    /// The clamp is `clamp(h, 0, M) − clamp(−h, 0, M)` (`M` = [`FILTERED_MAX`]; one of the
-    /// two is 0), two unsigned saturations on Cortex-M, and their sum is `|y|`.
+    /// saturated to ±[`FILTERED_MAX`], with its magnitude. Formula and bounds:
+    /// [`Highpass::process`].
     #[inline(always)]
     pub(super) fn step(&self, m: &mut HighpassMemory, x: i16) -> Filtered {
         let HighpassMemory { x1, x2, y1x4, y2x4 } = *m;
@@ -238,7 +227,7 @@ pub(super) struct Filtered {
 }
 
 /// One channel's filter memory: the last two inputs (ADC counts) and the last two outputs
-/// times 4 (Q12 counts), the factors the accumulator of [`HighpassTaps::step`] takes.
+/// times 4 (Q12 counts), the factors the accumulator takes ([`Highpass::process`]).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub(super) struct HighpassMemory {
     x1: i32,
@@ -303,8 +292,21 @@ impl Highpass {
         }
     }
 
-    /// Filters one sample (ADC counts) into Q12 counts, saturated to ±[`FILTERED_MAX`]
-    /// (formula and overflow bound: [`HighpassTaps::step`]).
+    /// Filters one sample (ADC counts) into Q12 counts, saturated to ±[`FILTERED_MAX`].
+    ///
+    /// The formula (SPEC §1, module docs of [`crate::emg`]) is
+    /// `y = clamp((acc + 2²⁹) >> 30)` with `acc = b0·Σx·2¹² − a1·y1 − a2·y2`. Multiplied by
+    /// 4 inside the floor, that is the high word `h` of
+    /// `2³¹ + b0·(Σx·2¹⁴) + (−a1)·(4·y1) + (−a2)·(4·y2)`: three 32×32→64 multiply-accumulates
+    /// and no 64-bit shift (the memory keeps `4·y`). Every factor fits `i32`: `|Σx| ≤
+    /// 131070`, so `Σx·2¹⁴ < 2³¹`; `|y| ≤ FILTERED_MAX < 2²⁹`, so `|4y| < 2³¹`. No `i64`
+    /// overflow: with `|b0|, |a2| ≤ 2³⁰` and `|a1| < 2³¹` ([`HighpassQ30`]) the sum stays
+    /// below `2⁶¹ + 2⁶² + 2⁶¹ = 2⁶³` by more than 2⁴⁴, so `h` is the exact floor and
+    /// `|h| < 2³¹ − 2¹²`.
+    ///
+    /// The clamp is `clamp(h, 0, M) − clamp(−h, 0, M)` (`M` = [`FILTERED_MAX`]; one of the
+    /// two is 0), two unsigned saturations on Cortex-M, and their sum is `|y|`, which the
+    /// iEMG takes.
     #[inline]
     pub fn process(&mut self, x: i16) -> i32 {
         self.memory.process(self.taps.as_ref(), x).value

@@ -200,6 +200,16 @@ pub struct ClampedMultiplier {
 
 impl ClampedMultiplier {
     fn new(m: Multiplier, limit: u16) -> ClampedMultiplier {
+        if limit == 0 {
+            // Every result is 0: the exact path with a zero multiplier gives it.
+            return ClampedMultiplier {
+                wide: 0,
+                add: 0,
+                last_exact: u32::MAX,
+                high_shift: 0,
+                beyond: 0,
+            };
+        }
         let shift = u32::from(m.shift);
         let half = (1u64 << shift) >> 1;
         let (wide, add, high_shift) = if shift >= 32 {
@@ -216,13 +226,10 @@ impl ClampedMultiplier {
                 .is_some()
                 && m.apply(s) < limit_u64
         };
-        // `exact` holds for 0 (apply(0) = half >> shift = 0 < limit, or limit = 0) and then
-        // for a prefix of the sums: binary search for its end.
-        let last_exact = if !exact(0) {
-            // Only for limit 0: every result is min(…, 0) = 0, which `beyond` gives.
-            None
-        } else if exact(u32::MAX) {
-            Some(u32::MAX)
+        // `exact` holds for 0 (apply(0) = half >> shift = 0 < limit) and then for a prefix of
+        // the sums (apply is non-decreasing): bisect for its end.
+        let last_exact = if exact(u32::MAX) {
+            u32::MAX
         } else {
             let (mut lo, mut hi) = (0u32, u32::MAX);
             // Invariant: exact(lo), !exact(hi).
@@ -234,27 +241,15 @@ impl ClampedMultiplier {
                     hi = mid;
                 }
             }
-            Some(lo)
+            lo
         };
-        // ≤ limit after the min: fits u16.
-        let beyond = m.apply(u32::MAX).min(limit_u64) as u16;
-        match last_exact {
-            Some(last_exact) => ClampedMultiplier {
-                wide,
-                add,
-                last_exact,
-                high_shift,
-                beyond,
-            },
-            // No sum takes the exact path: `last_exact = 0` would send 0 there, so 0 goes
-            // through `beyond` by a multiplier that computes 0 for it too.
-            None => ClampedMultiplier {
-                wide: 0,
-                add: 0,
-                last_exact: 0,
-                high_shift: 0,
-                beyond,
-            },
+        ClampedMultiplier {
+            wide,
+            add,
+            last_exact,
+            high_shift,
+            // ≤ limit after the min: fits u16.
+            beyond: m.apply(u32::MAX).min(limit_u64) as u16,
         }
     }
 

@@ -56,7 +56,9 @@
 //!   Eq. 25 (the linear branch reaches 1 exactly at `iemg_nm = iemgmax`), and
 //!   `(iemg_nm + 1) = 2·iemg/(emgmax·TEMG)` is linear in the sum, so per channel
 //!   `x = clamp(sum·m − 1, −1, 1)` with `m` precomputed as a `u32` mantissa and a shift
-//!   ([`Multiplier`]).
+//!   ([`Multiplier`]). The firmware's form of that multiply and clamp is a
+//!   [`ClampedMultiplier`] per channel ([`FeatureScaler`]): the same values for every sum,
+//!   without a 64-bit shift.
 //! - **Default `iemgmax` = 1.0** ([`DEFAULT_IEMGMAX`]): Eq. 25 is then the identity
 //!   (`x = iemg_nm`), the neutral choice before a user has been calibrated ([`Calibrator`]).
 //! - **Calibration** uses the f32 reference chain and clamps into
