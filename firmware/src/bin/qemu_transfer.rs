@@ -9,11 +9,11 @@
 use myogrip_firmware::boards::qemu::harness::{self, Failure, Outcome, Test};
 use myogrip_firmware::boards::qemu::{QemuController, QemuFlash, boot};
 use myogrip_firmware::controller::safety::OPEN_POSTURE_CDEG;
+use myogrip_firmware::controller::sim::flasher::{Flasher, Outcome as Transfer, Seg};
 use myogrip_firmware::controller::{Incompatibility, SlotStatus};
 use myogrip_firmware::{ensure, ensure_eq, ensure_ok};
 use myogrip_shared::model::{Model, ModelError, TimeBase};
 use myogrip_shared::network::{QuantWeights, Topology};
-use myogrip_firmware::controller::sim::flasher::{Flasher, Outcome as Transfer, Seg};
 use myogrip_shared::protocol::{
     AbortReason, FaultReason, Message, ModelSlot, NodeState, TransferAbort, decode, image_crc32,
 };
