@@ -227,6 +227,27 @@ impl EmgMonitor {
     }
 }
 
+/// One transmit call, counted (the tick's direct hand-over and `flush` share it): a frame
+/// the port took (`tx_frames`, and the one it swapped out), or a bus error (`bus_errors`);
+/// `Err` when the frame was not taken.
+fn transmit_counted<B: CanBus>(
+    bus: &mut B,
+    counters: &mut Counters,
+    frame: &B::Frame,
+) -> Result<Option<B::Frame>, ()> {
+    match bus.transmit(frame) {
+        Ok(replaced) => {
+            counters.tx_frames = counters.tx_frames.saturating_add(1);
+            Ok(replaced)
+        }
+        Err(nb::Error::WouldBlock) => Err(()),
+        Err(nb::Error::Other(e)) => {
+            counters.bus_errors.count(embedded_can::Error::kind(&e));
+            Err(())
+        }
+    }
+}
+
 /// The controller. `B`: the CAN bus; `F`: the model flash region (both A/B slots);
 /// `W`: the independent watchdog.
 pub struct Controller<B: CanBus, F, W> {
@@ -575,10 +596,9 @@ where
                 return;
             };
             attempts -= 1;
-            match self.bus.transmit(&frame) {
-                Ok(None) => self.counters.tx_frames = self.counters.tx_frames.saturating_add(1),
+            match transmit_counted(&mut self.bus, &mut self.counters, &frame) {
+                Ok(None) => {}
                 Ok(Some(replaced)) => {
-                    self.counters.tx_frames = self.counters.tx_frames.saturating_add(1);
                     for rest in frames {
                         self.queue_frame(rest);
                     }
@@ -586,12 +606,7 @@ where
                     self.flush_attempts(attempts);
                     return;
                 }
-                Err(e) => {
-                    if let nb::Error::Other(e) = e {
-                        self.counters
-                            .bus_errors
-                            .count(embedded_can::Error::kind(&e));
-                    }
+                Err(()) => {
                     self.queue_frame(frame);
                     for rest in frames {
                         self.queue_frame(rest);
@@ -711,21 +726,14 @@ where
             let Some(frame) = self.tx.front() else {
                 return;
             };
-            match self.bus.transmit(frame) {
+            match transmit_counted(&mut self.bus, &mut self.counters, frame) {
                 Ok(replaced) => {
                     let _ = self.tx.pop_front();
-                    self.counters.tx_frames = self.counters.tx_frames.saturating_add(1);
                     if let Some(replaced) = replaced {
                         let _ = self.tx.push_back(replaced);
                     }
                 }
-                Err(nb::Error::WouldBlock) => return,
-                Err(nb::Error::Other(e)) => {
-                    self.counters
-                        .bus_errors
-                        .count(embedded_can::Error::kind(&e));
-                    return;
-                }
+                Err(()) => return,
             }
         }
     }
