@@ -76,12 +76,13 @@ fn targets_outside_the_table_stay_inside_the_limits() {
     }
 }
 
-/// With the fingers bent towards the floor, each ray reads 1 − d/0.08 for the distance d
-/// from the fingertip to the floor along the distal phalanx — d from the hand model's
-/// forward kinematics at the angles the physics reports. Then lowering the base until the
-/// fingertips reach the floor sets all five touch sensors.
+/// Eq. 3's rays see the object only. With the fingers bent towards the floor and no
+/// object, the hand model's forward kinematics (at the angles the physics reports) puts the
+/// floor within dmax = 0.08 m of every finger's tip along its distal phalanx, and every ray
+/// still reads 0. Then lowering the base until the fingertips reach the floor sets all five
+/// touch sensors (touch does see the floor, Eq. 2).
 #[test]
-fn rays_match_forward_kinematics_and_touch_fires_on_the_floor() {
+fn rays_ignore_the_floor_and_touch_fires_on_it() {
     let cfg = WorldConfig::default();
     let mut world = HandWorld::new(&cfg, None, 0);
     let mut targets = [0i16; JOINT_COUNT];
@@ -96,25 +97,20 @@ fn rays_match_forward_kinematics_and_touch_fires_on_the_floor() {
     let model = HandModel::paper();
     let angles: [f32; JOINT_COUNT] = core::array::from_fn(|j| s.joint_angles_deg[j].to_radians());
     let poses = model.poses(&angles);
-    for t in 0..TOUCH_COUNT {
+    for t in 1..TOUCH_COUNT {
         let seg = model.touch_segment(t).unwrap();
         let tip = poses[seg].transform_point(model.segments[seg].tip_local());
         let dir = poses[seg].rotation * Vector::X;
         let height = tip.y + cfg.start_height_m + world.base_height_m();
-        let want = if dir.y < -1e-3 && height / -dir.y < 0.08 {
-            1.0 - height / -dir.y / 0.08
-        } else {
-            0.0
-        };
         assert!(
-            (s.rays[t] - want).abs() < 0.02,
-            "ray {t}: {} vs forward kinematics {want}",
-            s.rays[t]
+            dir.y < -1e-3 && height / -dir.y < 0.07,
+            "finger {t} should point at the floor within dmax"
         );
-        if t > 0 {
-            assert!(want > 0.1, "finger {t} should see the floor");
-        }
     }
+    assert_eq!(
+        s.rays, [0.0; TOUCH_COUNT],
+        "the floor is not an object of Eq. 3"
+    );
     assert_eq!(s.touch, [false; TOUCH_COUNT]);
     // Lower the base until every fingertip presses on the floor.
     for k in 1..=200 {
@@ -124,4 +120,66 @@ fn rays_match_forward_kinematics_and_touch_fires_on_the_floor() {
         }
     }
     assert_eq!(s.touch, [true; TOUCH_COUNT], "{s:?}");
+}
+
+/// Over Sphere2 (diameter 0.060 m), fingers bent towards it (70 % of every maximum) read rays whose hit points,
+/// tip + d·direction with d = (1 − r)·dmax, lie on the sphere's surface; rays that read 0
+/// miss the sphere within dmax. The geometry is the world's own segment and object poses.
+#[test]
+fn rays_measure_the_distance_to_the_object() {
+    let objects = myogrip_host::sim::objects::builtin();
+    let cfg = WorldConfig::default();
+    let mut world = HandWorld::new(&cfg, objects.get("Sphere2"), 0);
+    let targets: [i16; JOINT_COUNT] =
+        core::array::from_fn(|j| (JOINTS[j].max_deg * 70.0).round() as i16); // 70 % of max
+    let mut s = world.sensors();
+    for _ in 0..150 {
+        s = world.step(&targets, 0.0);
+    }
+    let model = HandModel::paper();
+    let centre = world.object_pose().unwrap().translation;
+    let radius = 0.030;
+    let (mut hits, mut at_a_distance) = (0, 0);
+    for t in 0..TOUCH_COUNT {
+        let seg = model.touch_segment(t).unwrap();
+        let pose = world.segment_pose(seg).unwrap();
+        let tip = pose.transform_point(model.segments[seg].tip_local());
+        let dir = pose.rotation * Vector::X;
+        // Ray–sphere: |tip + d·dir − c|² = ρ², the nearest root d ≥ 0; a tip pressed into
+        // the sphere reads d = 0 (a solid ray starting inside).
+        let oc = tip - centre;
+        let b = oc.dot(dir);
+        let c = oc.dot(oc) - radius * radius;
+        let disc = b * b - c;
+        let geometric = if c <= 0.0 {
+            Some(0.0)
+        } else {
+            (disc >= 0.0)
+                .then(|| -b - disc.sqrt())
+                .filter(|d| (0.0..0.08).contains(d))
+        };
+        match geometric {
+            Some(d) => {
+                hits += 1;
+                at_a_distance += usize::from(d > 0.005);
+                let want = 1.0 - d / 0.08;
+                assert!(
+                    (s.rays[t] - want).abs() < 0.01,
+                    "ray {t}: {} vs ray–sphere {want}",
+                    s.rays[t]
+                );
+            }
+            None => assert_eq!(s.rays[t], 0.0, "ray {t} misses the sphere: {:?}", s.rays),
+        }
+    }
+    assert!(
+        hits >= 3,
+        "fingers at 70 % point at the sphere: {:?}",
+        s.rays
+    );
+    assert!(
+        at_a_distance >= 1,
+        "some ray sees the sphere from afar: {:?}",
+        s.rays
+    );
 }

@@ -10,8 +10,8 @@ pub const CONTROL_STEP_S: f32 = 0.01;
 pub struct Sensors {
     /// Eq. 2: each distal phalanx touches the floor or the object. Controller input c(t).
     pub touch: [bool; TOUCH_COUNT],
-    /// Eq. 3: `r = 1 - d/dmax` per fingertip ray (dmax = 0.08 m), 0 when nothing is hit.
-    /// Fitness only.
+    /// Eq. 3: `r = 1 - d/dmax` per fingertip ray (dmax = 0.08 m) to the object, 0 when
+    /// the ray does not hit it within dmax (the floor is not seen). Fitness only.
     pub rays: [f32; TOUCH_COUNT],
     /// The object's centre height above the floor in metres; `None` without an object.
     /// Fitness only.

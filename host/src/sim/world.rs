@@ -408,13 +408,16 @@ impl HandWorld {
         let mut touch = [false; TOUCH_COUNT];
         let mut rays = [0.0; TOUCH_COUNT];
         let mut object_touched = false;
+        // Eq. 3's rays see the object only (SPEC §3 reading, docs/training.md): they
+        // measure reaching the object. Counting the floor made a half-open hand pointing
+        // at the floor the best opening posture (θsum ≈ 470°, never released).
         let query = self.world.broad_phase.as_query_pipeline(
             self.world.narrow_phase.query_dispatcher(),
             &self.world.bodies,
             &self.world.colliders,
             QueryFilter::from(InteractionGroups::new(
                 HAND,
-                FLOOR | OBJECT,
+                OBJECT,
                 InteractionTestMode::And,
             )),
         );
