@@ -376,11 +376,9 @@ fn pickup(ctx: &Ctx, object: &str) -> Result<()> {
     if let Some(d) = diff {
         bail!("the SIL episode differs from the trainer's: {d}");
     }
-    // The shipped agent lifts both training objects and holds them through steps 551–650,
-    // but does not open far enough to count as released (SPEC §7: joint sum < 360°), in
-    // the trainer as here; the test asserts the lift, and the bit-exact trace above pins
-    // everything else. A released agent should tighten this to `o.success`.
-    ensure!(o.lifted, "{object}: not lifted: {o:?}");
+    // SPEC §7's success rule: held off the floor through steps 551–650 and released by
+    // step 1200 (on the floor, untouched, the hand open below 360°).
+    ensure!(o.success, "{object}: the pickup did not succeed: {o:?}");
     Ok(())
 }
 
@@ -502,11 +500,8 @@ fn lossy(ctx: &Ctx, object: &str) -> Result<()> {
         serde_json::json!({"lossy_pickup": object, "lifted": o.lifted, "released": o.released,
             "success": o.success, "max_height_m": o.max_height_m, "hand": out.trim()})
     );
-    // The issue asks that both objects are still lifted. With the shipped agent, Sphere2 is
-    // and Cuboid0 is not (max height 0.076 m: its grip is marginal even without loss), so
-    // the test asserts what holds for both — the episode runs to the end with ≈ 5 % of the
-    // target frames lost, and the hand still closes on the object and raises it — and
-    // prints `lifted` for the record (tests/data/README.md).
+    // With ≈ 5 % of the target frames lost the episode runs to its end and the object is
+    // still lifted (held off the floor through steps 551–650).
     let hand: serde_json::Value = serde_json::from_str(out.trim().lines().last().unwrap_or("{}"))
         .with_context(|| format!("the hand's summary: {out}"))?;
     let steps = hand["episode_steps"].as_u64().unwrap_or(0);
@@ -522,10 +517,7 @@ fn lossy(ctx: &Ctx, object: &str) -> Result<()> {
         sent > 0 && (3..=7).contains(&(dropped * 100 / sent)),
         "{object}: {dropped} of {sent} target frames dropped, not ≈ 5 %"
     );
-    ensure!(
-        o.max_lift_m > 0.02,
-        "{object}: not raised with 5 % frame loss: {o:?}"
-    );
+    ensure!(o.lifted, "{object}: not lifted with 5 % frame loss: {o:?}");
     Ok(())
 }
 
