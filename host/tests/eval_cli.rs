@@ -107,3 +107,35 @@ fn eval_names_a_corrupt_model_and_an_unknown_object() {
     let _ = std::fs::remove_file(&model);
     let _ = std::fs::remove_file(&good);
 }
+
+/// The shipped agent (tests/data/README.md: the output of `myogrip train --participant A
+/// --preset quick --seed 1`) succeeds on both training objects on held-out EMG, as the SIL
+/// pickups expect. A change to the physics, the fitness or the network that breaks it shows
+/// here first, and calls for retraining.
+#[test]
+fn the_shipped_agent_picks_up_and_releases_both_training_objects() {
+    let agent = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../tests/data/agent-A1.myogrip"
+    );
+    let out = Command::new(BIN)
+        .args(["eval", "--participant", "A", "--json", "--model", agent])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let names: Vec<_> = v["objects"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|o| o["name"].as_str().unwrap())
+        .collect();
+    assert_eq!(names, ["Cuboid0", "Sphere2"]);
+    for o in v["objects"].as_array().unwrap() {
+        assert_eq!(o["success"], true, "{o}");
+    }
+}
