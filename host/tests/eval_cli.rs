@@ -108,9 +108,8 @@ fn eval_names_a_corrupt_model_and_an_unknown_object() {
     let _ = std::fs::remove_file(&good);
 }
 
-/// The shipped agent (tests/data/README.md: the output of `myogrip train --participant A
-/// --preset quick --seed 1`) succeeds on both training objects on held-out EMG, as the SIL
-/// pickups expect. A change to the physics, the fitness or the network that breaks it shows
+/// The shipped agent (tests/data/README.md: a paper-scale `myogrip train --participant A`
+/// run) succeeds on both training objects on held-out EMG, as the SIL pickups expect. A change to the physics, the fitness or the network that breaks it shows
 /// here first, and calls for retraining.
 #[test]
 fn the_shipped_agent_picks_up_and_releases_both_training_objects() {
