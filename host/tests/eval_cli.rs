@@ -8,39 +8,40 @@ fn tmp(name: &str) -> std::path::PathBuf {
     std::env::temp_dir().join(format!("myogrip-eval-{name}-{}", std::process::id()))
 }
 
-#[test]
-fn eval_prints_one_json_object_per_documented_schema() {
-    let model = tmp("random.myogrip");
-    let _ = std::fs::remove_file(&model);
-    let init = Command::new(BIN)
-        .args(["model", "init", "--seed", "3", "--out"])
-        .arg(&model)
-        .output()
-        .unwrap();
-    assert!(
-        init.status.success(),
-        "{}",
-        String::from_utf8_lossy(&init.stderr)
-    );
-    let out = Command::new(BIN)
-        .args([
-            "eval",
-            "--participant",
-            "A",
-            "--json",
-            "--object",
-            "Cuboid0",
-            "--model",
-        ])
-        .arg(&model)
-        .output()
-        .unwrap();
+/// Runs `cmd`, asserts it exited 0 (showing its stderr if not) and returns its stdout.
+fn stdout_of_success(cmd: &mut Command) -> Vec<u8> {
+    let out = cmd.output().unwrap();
     assert!(
         out.status.success(),
         "{}",
         String::from_utf8_lossy(&out.stderr)
     );
-    let text = String::from_utf8(out.stdout).unwrap();
+    out.stdout
+}
+
+#[test]
+fn eval_prints_one_json_object_per_documented_schema() {
+    let model = tmp("random.myogrip");
+    let _ = std::fs::remove_file(&model);
+    stdout_of_success(
+        Command::new(BIN)
+            .args(["model", "init", "--seed", "3", "--out"])
+            .arg(&model),
+    );
+    let stdout = stdout_of_success(
+        Command::new(BIN)
+            .args([
+                "eval",
+                "--participant",
+                "A",
+                "--json",
+                "--object",
+                "Cuboid0",
+                "--model",
+            ])
+            .arg(&model),
+    );
+    let text = String::from_utf8(stdout).unwrap();
     assert!(
         text.starts_with(r#"{"objects":[{"name":"Cuboid0","lifted":"#),
         "{text}"
@@ -109,24 +110,24 @@ fn eval_names_a_corrupt_model_and_an_unknown_object() {
 }
 
 /// The shipped agent (tests/data/README.md: a paper-scale `myogrip train --participant A`
-/// run) succeeds on both training objects on held-out EMG, as the SIL pickups expect. A change to the physics, the fitness or the network that breaks it shows
-/// here first, and calls for retraining.
+/// run) succeeds on both training objects on held-out EMG, as the SIL pickups expect. A
+/// change to the physics, the fitness or the network that breaks it shows here first, and
+/// calls for retraining.
 #[test]
 fn the_shipped_agent_picks_up_and_releases_both_training_objects() {
     let agent = concat!(
         env!("CARGO_MANIFEST_DIR"),
         "/../tests/data/agent-A1.myogrip"
     );
-    let out = Command::new(BIN)
-        .args(["eval", "--participant", "A", "--json", "--model", agent])
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let stdout = stdout_of_success(Command::new(BIN).args([
+        "eval",
+        "--participant",
+        "A",
+        "--json",
+        "--model",
+        agent,
+    ]));
+    let v: serde_json::Value = serde_json::from_slice(&stdout).unwrap();
     let names: Vec<_> = v["objects"]
         .as_array()
         .unwrap()

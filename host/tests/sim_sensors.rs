@@ -3,6 +3,7 @@
 //! and the hand model's own forward kinematics.
 use myogrip_host::episode::world::World;
 use myogrip_host::sim::hand::HandModel;
+use myogrip_host::sim::objects::Shape;
 use myogrip_host::sim::{HandWorld, WorldConfig};
 use myogrip_shared::joints::{JOINT_COUNT, JOINTS, TOUCH_COUNT};
 use rapier3d::math::Vector;
@@ -122,14 +123,19 @@ fn rays_ignore_the_floor_and_touch_fires_on_it() {
     assert_eq!(s.touch, [true; TOUCH_COUNT], "{s:?}");
 }
 
-/// Over Sphere2 (diameter 0.060 m), fingers bent towards it (70 % of every maximum) read rays whose hit points,
-/// tip + d·direction with d = (1 − r)·dmax, lie on the sphere's surface; rays that read 0
-/// miss the sphere within dmax. The geometry is the world's own segment and object poses.
+/// Over Sphere2, fingers bent towards it (70 % of every maximum) read rays whose hit
+/// points, tip + d·direction with d = (1 − r)·dmax, lie on the sphere's surface; rays that
+/// read 0 miss the sphere within dmax. The geometry is the world's own segment and object
+/// poses and the object file's diameter.
 #[test]
 fn rays_measure_the_distance_to_the_object() {
     let objects = myogrip_host::sim::objects::builtin();
     let cfg = WorldConfig::default();
-    let mut world = HandWorld::new(&cfg, objects.get("Sphere2"), 0);
+    let sphere = objects.get("Sphere2").unwrap();
+    let Shape::Sphere { diameter_m } = sphere.shape else {
+        panic!("Sphere2 is not a sphere: {:?}", sphere.shape);
+    };
+    let mut world = HandWorld::new(&cfg, Some(sphere), 0);
     let targets: [i16; JOINT_COUNT] =
         core::array::from_fn(|j| (JOINTS[j].max_deg * 70.0).round() as i16); // 70 % of max
     let mut s = world.sensors();
@@ -138,7 +144,7 @@ fn rays_measure_the_distance_to_the_object() {
     }
     let model = HandModel::paper();
     let centre = world.object_pose().unwrap().translation;
-    let radius = 0.030;
+    let radius = diameter_m / 2.0;
     let (mut hits, mut at_a_distance) = (0, 0);
     for t in 0..TOUCH_COUNT {
         let seg = model.touch_segment(t).unwrap();
