@@ -15,7 +15,7 @@ use anyhow::{Context, Result, bail, ensure};
 use myogrip_host::can_link::{CanLink, SocketLink};
 use myogrip_host::emg_data::{Dataset, Participant, synthetic};
 use myogrip_host::sim::{HandWorld, WorldConfig, objects};
-use myogrip_host::tasks::{Env, Trace, run_episode, trace_csv};
+use myogrip_host::tasks::{Env, Outcome, Trace, run_episode, trace_csv};
 use myogrip_shared::model::{Model, TimeBase};
 use myogrip_shared::protocol::{self, Message, NodeState, RawFrame, image_crc32};
 
@@ -467,8 +467,41 @@ fn rejections(ctx: &Ctx) -> Result<()> {
 }
 
 /// 5 % of the target frames lost in the hand's receive path; the model provisioned at boot.
+/// The loss seeds of the 5 % frame-loss test: a grasp in rapier is a chaotic contact
+/// problem, and one seed's loss pattern says little about the loop (one seed's outcome
+/// flips with any change to the agent), so the test runs several and counts.
+const LOSS_SEEDS: std::ops::RangeInclusive<u64> = 1..=8;
+/// Lifted in at least this many of [`LOSS_SEEDS`]: a majority. The loop must degrade
+/// gracefully under loss, not lift under every loss pattern (docs/sil.md gives the
+/// shipped agent's counts).
+const LOSS_MIN_LIFTED: usize = 5;
+
 fn lossy(ctx: &Ctx, object: &str) -> Result<()> {
-    let trace_path = path(&format!("lossy-{object}.csv"));
+    let mut lifted = Vec::new();
+    for seed in LOSS_SEEDS {
+        if lossy_episode(ctx, object, seed)?.lifted {
+            lifted.push(seed);
+        }
+    }
+    println!(
+        "{}",
+        serde_json::json!({"lossy_pickups": object, "loss_seeds": LOSS_SEEDS.clone().count(),
+            "lifted_with_seeds": lifted})
+    );
+    ensure!(
+        lifted.len() >= LOSS_MIN_LIFTED,
+        "{object}: lifted with 5 % frame loss under only {} of {} loss seeds ({lifted:?})",
+        lifted.len(),
+        LOSS_SEEDS.clone().count()
+    );
+    Ok(())
+}
+
+/// One pickup with ≈ 5 % of the target frames lost (loss seed `seed`): the episode runs to
+/// its end with that loss; the outcome is returned for [`lossy`] to count.
+fn lossy_episode(ctx: &Ctx, object: &str, seed: u64) -> Result<Outcome> {
+    let trace_path = path(&format!("lossy-{object}-{seed}.csv"));
+    let seed_arg = seed.to_string();
     let mut hand = hand(&[
         "--object",
         object,
@@ -477,7 +510,7 @@ fn lossy(ctx: &Ctx, object: &str) -> Result<()> {
         "--drop-targets",
         "5",
         "--seed",
-        "7",
+        &seed_arg,
         "--json",
     ])?;
     let model_arg = ctx.model.to_string_lossy().into_owned();
@@ -497,11 +530,10 @@ fn lossy(ctx: &Ctx, object: &str) -> Result<()> {
     let o = got.outcome();
     println!(
         "{}",
-        serde_json::json!({"lossy_pickup": object, "lifted": o.lifted, "released": o.released,
-            "success": o.success, "max_height_m": o.max_height_m, "hand": out.trim()})
+        serde_json::json!({"lossy_pickup": object, "loss_seed": seed, "lifted": o.lifted,
+            "released": o.released, "success": o.success, "max_height_m": o.max_height_m,
+            "hand": out.trim()})
     );
-    // With ≈ 5 % of the target frames lost the episode runs to its end and the object is
-    // still lifted (held off the floor through steps 551–650).
     let hand: serde_json::Value = serde_json::from_str(out.trim().lines().last().unwrap_or("{}"))
         .with_context(|| format!("the hand's summary: {out}"))?;
     let steps = hand["episode_steps"].as_u64().unwrap_or(0);
@@ -511,14 +543,13 @@ fn lossy(ctx: &Ctx, object: &str) -> Result<()> {
     );
     ensure!(
         steps == 1200,
-        "{object}: the episode stopped at step {steps}"
+        "{object}, loss seed {seed}: the episode stopped at step {steps}"
     );
     ensure!(
         sent > 0 && (3..=7).contains(&(dropped * 100 / sent)),
-        "{object}: {dropped} of {sent} target frames dropped, not ≈ 5 %"
+        "{object}, loss seed {seed}: {dropped} of {sent} target frames dropped, not ≈ 5 %"
     );
-    ensure!(o.lifted, "{object}: not lifted with 5 % frame loss: {o:?}");
-    Ok(())
+    Ok(o)
 }
 
 /// Reads the controller's events file.

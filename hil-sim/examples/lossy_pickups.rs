@@ -1,0 +1,99 @@
+//! The SIL lossy pickup (tests/src/bin/sil.rs `lossy`: 5 % of the JointTargets frames
+//! dropped, seeded) on the in-process bus instead of vcan0, for several loss seeds: does a
+//! model still lift and release Cuboid0 and Sphere2? The closed loop is the same code as
+//! in the VM (lock-step, bit for bit), so this answers before a 10-minute VM run.
+//!
+//! `cargo run --release -p myogrip-hil-sim --example lossy_pickups -- MODEL [SEED…]`
+//! (default seeds 1 2 3 7; 7 is the SIL test's). One JSON line per object and seed.
+use std::time::Duration;
+
+use anyhow::{Context, Result};
+use myogrip_hil_sim::controller::{self, ControllerOptions, Injections};
+use myogrip_hil_sim::hand::{self, Hand, HandOptions, Outputs, Pacing, RunLimits};
+use myogrip_host::can_link::MemoryBus;
+use myogrip_host::emg_data::{Dataset, Participant, synthetic};
+use myogrip_host::tasks::Trace;
+use myogrip_shared::joints::JOINT_COUNT;
+
+const LOSS: f64 = 0.05;
+const STEPS: u32 = 1200;
+
+fn episode(image: &[u8], object: &str, seed: u64) -> Result<Trace> {
+    let bus = MemoryBus::new();
+    let mut hand_link = bus.node();
+    let ctrl_link = bus.node();
+    let mut hand = Hand::new(HandOptions {
+        object: Some(object.to_owned()),
+        steps: STEPS,
+        drop_targets: LOSS,
+        seed,
+        ..HandOptions::default()
+    })?;
+    let hand_thread = std::thread::spawn(move || {
+        let limits = RunLimits {
+            episodes: Some(1),
+            wall: Some(Duration::from_secs(600)),
+        };
+        let mut outputs = Outputs {
+            trace: None,
+            log: None,
+            json: false,
+        };
+        hand::run(
+            &mut hand_link,
+            &mut hand,
+            Pacing::Lockstep,
+            &limits,
+            &mut outputs,
+        )
+    });
+    // The hand listens before the controller boots (its heartbeat 0 starts step 1).
+    std::thread::sleep(Duration::from_millis(50));
+    let opts = ControllerOptions {
+        recording: synthetic::recording(Participant::A, 1),
+        trained_on: Dataset::One,
+        lockstep: true,
+        lockstep_timeout: Duration::from_secs(2),
+        model: Some(image.to_vec()),
+        store: None,
+        injections: Injections::default(),
+        episode_ticks: u64::from(STEPS),
+        exit_after_episode: Some(5),
+        max_wall: Some(Duration::from_secs(600)),
+        log: None,
+        events: None,
+    };
+    let ctrl_thread = std::thread::spawn(move || controller::run(ctrl_link, opts));
+    let traces = hand_thread
+        .join()
+        .map_err(|_| anyhow::anyhow!("hand thread panicked"))??;
+    let _ = ctrl_thread.join();
+    traces
+        .into_iter()
+        .next()
+        .context("the hand finished no episode")
+}
+
+fn main() -> Result<()> {
+    let mut args = std::env::args().skip(1);
+    let path = args.next().context("usage: lossy_pickups MODEL [SEED…]")?;
+    let image = std::fs::read(&path).with_context(|| format!("reading {path}"))?;
+    let mut seeds: Vec<u64> = args.map(|a| a.parse()).collect::<Result<_, _>>()?;
+    if seeds.is_empty() {
+        seeds = vec![1, 2, 3, 7];
+    }
+    for object in ["Cuboid0", "Sphere2"] {
+        for &seed in &seeds {
+            let trace = episode(&image, object, seed)?;
+            let o = trace.outcome();
+            let theta: f32 = trace.steps.last().map_or(0.0, |s| {
+                s.sensors.joint_angles_deg[..JOINT_COUNT].iter().sum()
+            });
+            println!(
+                "{{\"object\":\"{object}\",\"loss\":{LOSS},\"seed\":{seed},\"lifted\":{},\"released\":{},\"success\":{},\"max_height_m\":{:.4},\"theta_sum_deg\":{theta:.0}}}",
+                o.lifted, o.released, o.success, o.max_height_m
+            );
+        }
+    }
+    Ok(())
+}
