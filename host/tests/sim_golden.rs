@@ -7,7 +7,7 @@ use myogrip_host::episode::world::World;
 use myogrip_host::sim::{self, HandWorld, WorldConfig, episode};
 
 /// FNV-1a 64 of the rollout below, recorded from this code (not derived by hand).
-const GOLDEN: u64 = 0xfc48_1d5d_aaa0_01f2;
+const GOLDEN: u64 = 0x7ff7_f32f_6eab_f594;
 
 fn fnv(hash: &mut u64, bytes: &[u8]) {
     for b in bytes {

@@ -82,10 +82,10 @@ pub enum Preset {
 }
 
 /// The quick preset (docs/training.md says how it was chosen): a smaller network whose
-/// EMG-input weights start 8× wider, λ 24, 80 generations.
+/// EMG-input weights start 8× wider (4 hidden neurons), λ 24, 80 generations.
 pub const QUICK_POPULATION: usize = 24;
 pub const QUICK_GENERATIONS: u64 = 80;
-pub const QUICK_HIDDEN: u8 = 8;
+pub const QUICK_HIDDEN: u8 = 4;
 pub const QUICK_EMG_WEIGHT_SCALE: f64 = 8.0;
 
 /// The run's settings from the arguments (paper defaults, then the preset, then flags).

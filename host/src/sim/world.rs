@@ -1,15 +1,19 @@
-//! The hand in rapier3d: five multibody chains (the thumb with the carpals, and one per
-//! finger with its metacarpal), each hanging from its own fixed root through a motorised
-//! prismatic joint along +Y that carries the base height; a floor; one optional object.
+//! The hand in rapier3d, simulated in the hand's own frame: the five palm pieces (the
+//! carpals and the four metacarpals) are fixed bodies, and five multibody chains hang from
+//! them (the thumb from the carpals, each finger from its metacarpal). The base trajectory
+//! of SPEC §4 moves the *world* instead: the floor is a kinematic body sliding by −h(t), and
+//! the base's acceleration enters every dynamic body as the inertial term of a translating
+//! frame (gravity g − ḧ). Every reading at the [`World`] interface (object height, poses)
+//! is put back into the world frame by adding h(t).
 //!
-//! Why this shape (measured on this hand, see `notes/toolchains.md`): one multibody per
-//! finger keeps each reduced-coordinate mass matrix at 4–5 DOF (one 16-DOF tree is 2.4×
-//! slower); impulse joints let fingers come apart under load; a kinematic multibody root
-//! cannot be moved in rapier 0.36.1 (its pose is overwritten every step), and a kinematic
-//! multibody *joint* panics there as soon as a joint limit is active (the limit constraint
-//! solves with the non-kinematic mass matrix but the full DOF count). So each chain's
-//! prismatic joint is a stiff velocity motor aimed at the commanded height every step; the
-//! five palm pieces move together to within a fraction of a millimetre.
+//! Why this shape (measured on this hand, see `notes/toolchains.md` and docs/training.md):
+//! one multibody per finger keeps each reduced-coordinate mass matrix at 3–4 DOF (one
+//! 16-DOF tree is 2.4× slower); impulse joints let fingers come apart under load; a
+//! kinematic multibody root cannot be moved in rapier 0.36.1 (its pose is overwritten every
+//! step). The earlier way to move the hand, a stiff prismatic velocity motor at the root of
+//! each chain, added one DOF and one link to every chain; the mass matrices are most of a
+//! step's time, and dropping it made a step ≈ 1.5× cheaper. A translating frame changes no
+//! physics: the relative motion of hand, object and floor obeys the same equations.
 use myogrip_shared::joints::{JOINT_COUNT, JOINTS, TOUCH_COUNT};
 use rapier3d::prelude::*;
 
@@ -23,10 +27,11 @@ pub struct WorldConfig {
     /// Physics steps per control step of 0.01 s. 1: rapier's solver already sub-steps
     /// (`solver_iterations`), and 0.01 s grasped reliably on this hand.
     pub substeps: usize,
-    /// rapier `num_solver_iterations` (its TGS-soft substeps). 2: the scripted grasp held
-    /// Cuboid0 and Sphere2 at 7 of 8 positions with 2 as with 4 (6 of 8 with 3; 1 drops
-    /// Cuboid0), and each substep re-assembles and re-factors every multibody's mass matrix
-    /// (~60 % of a step's time): 2 costs ~40 % less than 4.
+    /// rapier `num_solver_iterations` (its TGS-soft substeps). 1: in the hand frame (fixed
+    /// palm, no base joints) the scripted grasp holds Cuboid0 and Sphere2 each at 7 of 8
+    /// jittered positions with 1 (with 2: 7 and 6 of 8), and every substep
+    /// re-assembles and re-factors each multibody's mass matrix, most of a step's time:
+    /// 1 costs ~40 % less than 2 (`host/examples/hold_sweep.rs` prints both).
     pub solver_iterations: usize,
     /// rapier `length_unit` (m): tolerances scale with it; the hand's size is ~0.05 m.
     pub length_unit_m: f32,
@@ -36,17 +41,18 @@ pub struct WorldConfig {
     pub contact_damping_ratio: f32,
     /// ωv of Eq. 20 (s⁻¹): each joint's velocity target is ωv·(θtarget − θ). Paper: 2.
     pub motor_gain_per_s: f32,
-    /// Torque cap of every joint motor (N·m). 1.0 (the prototype's servos): with 0.25–0.5
-    /// the scripted grasp loses Cuboid0 at most jittered positions; more only squeezes
-    /// harder into soft contacts.
+    /// Torque cap of every joint motor (N·m). 1.0 (the prototype's servos). With the
+    /// earlier prismatic base 0.25–0.5 lost Cuboid0 at most jittered positions; in the hand
+    /// frame 0.5 holds as 1.0 does (`hold_sweep`), and the cap stays at the servos' value.
     pub motor_torque_cap_nm: f32,
     /// Velocity gain kv of each joint motor (N·m·s/rad, rapier's force-based velocity
     /// motor; MuJoCo's `kv`): torque = kv·(v_command − θ̇), capped, with v_command from
     /// [`WorldConfig::motor_velocity_command`] so free joints follow Eq. 20. 0.2: a joint
     /// stalled on an object squeezes with (kv + d)·ωv = 0.6 N·m per radian of target
-    /// error. Measured with the scripted grasp over 8 positions: kv 0.2 held Cuboid0 7/8
-    /// and Sphere2 7/8; stiffer motors (kv 1–10) squeeze violently into rapier's soft
-    /// contacts and held 2–5 of 8. Distal joints follow Eq. 20 to ~1 %; the thumb's 1st and
+    /// error. Measured with the scripted grasp over 8 positions: kv 0.2 holds Cuboid0 7/8
+    /// and Sphere2 7/8, kv 1.0 6/8 and 2/8 (`hold_sweep`); stiffer motors squeeze
+    /// violently into rapier's soft contacts (kv 1–10 held 2–5 of 8 with the earlier base).
+    /// Distal joints follow Eq. 20 to ~1 %; the thumb's 1st and
     /// 2nd joints deviate by up to ~11 % while moving (gravity on the whole thumb, and the
     /// solver's one Gauss–Seidel pass per substep over a coupled chain); all settle on
     /// their targets (tested).
@@ -55,8 +61,10 @@ pub struct WorldConfig {
     /// 0.1, and 0 lets fingers jitter in contact).
     pub joint_damping_nms: f32,
     /// Friction of the hand's and the floor's colliders (objects carry their own; rapier
-    /// averages the two sides). Hand 1.5 (rubber-like fingertips): 1.0 held Cuboid0 at
-    /// 2–3 of 8 jittered positions with the scripted grasp, 1.5 with a 1 N·m cap at 6.
+    /// averages the two sides). Hand 2.0 (rubber-like fingertips; 1.4 averaged with a
+    /// 0.8 object): with one solver iteration 1.5 held Cuboid0 at 5 of 8 jittered
+    /// positions with the scripted grasp, 2.0 at 7 (earlier, with the prismatic base and
+    /// two iterations, 1.0 held 2–3 of 8 and 1.5 held 6).
     pub hand_friction: f32,
     pub floor_friction: f32,
     /// Height of the hand frame (the palm's mid-plane) above the floor at the start pose
@@ -71,7 +79,7 @@ impl Default for WorldConfig {
     fn default() -> Self {
         Self {
             substeps: 1,
-            solver_iterations: 2,
+            solver_iterations: 1,
             length_unit_m: 0.05,
             contact_natural_frequency_hz: 30.0,
             contact_damping_ratio: 5.0,
@@ -79,7 +87,7 @@ impl Default for WorldConfig {
             motor_torque_cap_nm: 1.0,
             motor_velocity_factor: 0.2,
             joint_damping_nms: 0.1,
-            hand_friction: 1.5,
+            hand_friction: 2.0,
             floor_friction: 0.6,
             start_height_m: 0.075,
             floor: true,
@@ -98,11 +106,8 @@ impl WorldConfig {
     }
 }
 
-/// The base's velocity motor: stiff (see `motor_velocity_factor`) and strong enough to
-/// carry the hand and any object (50 N against ~6 N of weight), so each chain tracks the
-/// trajectory to well under a millimetre.
-const BASE_MOTOR_FACTOR: f32 = 1000.0;
-const BASE_MOTOR_MAX_FORCE_N: f32 = 50.0;
+/// Half extents of the floor slab (m).
+const FLOOR_HALF_M: [f32; 3] = [1.0, 0.25, 1.0];
 
 /// dmax of Eq. 3 (m).
 pub const RAY_MAX_M: f32 = 0.08;
@@ -168,12 +173,16 @@ pub struct HandWorld {
     world: PhysicsWorld,
     snapshot: State,
     joints: [MultibodyJointHandle; JOINT_COUNT],
-    /// The five motorised prismatic joints (one per chain) carrying the base.
-    base: Vec<MultibodyJointHandle>,
+    /// The base height above its start pose after the last step (m), and its velocity over
+    /// that step (m/s): the frame's offset and the velocity its next acceleration is from.
+    base_m: f32,
+    base_velocity: f32,
+    /// Gravity in the world frame; the hand frame adds −ḧ to it each step.
+    gravity: Vector,
     tips: [Tip; TOUCH_COUNT],
     /// One body per `HandModel::segments` entry, in that order.
     segments: Vec<RigidBodyHandle>,
-    floor: Option<ColliderHandle>,
+    floor: Option<(RigidBodyHandle, ColliderHandle)>,
     object: Option<(RigidBodyHandle, ColliderHandle)>,
     limits: [[f32; 2]; JOINT_COUNT],
     sensors: Sensors,
@@ -201,11 +210,12 @@ impl HandWorld {
         let mut body_of = Vec::with_capacity(model.segments.len());
         let mut collider_of = Vec::with_capacity(model.segments.len());
         for s in &model.segments {
-            let body = world.insert_body(
-                RigidBodyBuilder::dynamic()
-                    .pose(hand_pose * s.rest)
-                    .can_sleep(false),
-            );
+            // The palm is the frame: fixed. Everything that bends is dynamic.
+            let builder = match s.parent {
+                Parent::Base => RigidBodyBuilder::fixed(),
+                Parent::Segment(_) => RigidBodyBuilder::dynamic().can_sleep(false),
+            };
+            let body = world.insert_body(builder.pose(hand_pose * s.rest));
             let capsule = ColliderBuilder::capsule_x(s.length_m / 2.0, s.radius_m)
                 .translation(Vector::new(s.length_m / 2.0, 0.0, 0.0))
                 .mass(s.mass_kg)
@@ -215,28 +225,12 @@ impl HandWorld {
             body_of.push(body);
         }
 
-        // Joints: each chain's base segment on its own fixed root via the kinematic
-        // prismatic; every other segment on its parent via its revolute.
+        // Joints: every jointed segment on its parent via its revolute; a chain's first
+        // revolute roots its multibody on a fixed palm piece.
         let mut joints = [None; JOINT_COUNT];
-        let mut base = Vec::new();
         for (i, s) in model.segments.iter().enumerate() {
             match (s.parent, s.joint) {
-                (Parent::Base, _) => {
-                    let root = world.insert_body(RigidBodyBuilder::fixed().pose(hand_pose));
-                    let frame = Pose::from_rotation(super::hand::axis_frame(Vector::Y));
-                    let slide = GenericJointBuilder::new(JointAxesMask::LOCKED_PRISMATIC_AXES)
-                        .local_frame1(frame)
-                        .local_frame2(s.rest.inverse() * frame)
-                        .motor_velocity(JointAxis::LinX, 0.0, BASE_MOTOR_FACTOR)
-                        .motor_max_force(JointAxis::LinX, BASE_MOTOR_MAX_FORCE_N)
-                        .contacts_enabled(false)
-                        .build();
-                    let h = world
-                        .multibody_joints
-                        .insert(root, body_of[i], slide, true)
-                        .expect("a chain root joins a fresh multibody");
-                    base.push(h);
-                }
+                (Parent::Base, _) => {}
                 (Parent::Segment(parent), Some(j)) => {
                     let frame = s.joint_frame().expect("a jointed segment has a frame");
                     let parent_rest = model.segments[parent].rest;
@@ -278,19 +272,21 @@ impl HandWorld {
         });
 
         let floor = cfg.floor.then(|| {
-            world
-                .insert(
-                    RigidBodyBuilder::fixed(),
-                    // A half-space: nothing can be pushed through it, however hard.
-                    ColliderBuilder::halfspace(nalgebra::Unit::new_unchecked(Vector::Y))
-                        .friction(cfg.floor_friction)
-                        .collision_groups(InteractionGroups::new(
-                            FLOOR,
-                            HAND | OBJECT,
-                            InteractionTestMode::And,
-                        )),
-                )
-                .1
+            world.insert(
+                // Kinematic: it slides by −h(t) under the hand (see the module docs).
+                RigidBodyBuilder::kinematic_position_based(),
+                // A slab 2 m square and 0.5 m deep, top face at y = 0: nothing is pushed
+                // through it, and unlike a half-space (whose bounding box is infinite)
+                // only segments near the floor pair with it in the narrow phase.
+                ColliderBuilder::cuboid(FLOOR_HALF_M[0], FLOOR_HALF_M[1], FLOOR_HALF_M[2])
+                    .translation(Vector::new(0.0, -FLOOR_HALF_M[1], 0.0))
+                    .friction(cfg.floor_friction)
+                    .collision_groups(InteractionGroups::new(
+                        FLOOR,
+                        HAND | OBJECT,
+                        InteractionTestMode::And,
+                    )),
+            )
         });
 
         let object = object.map(|spec| insert_object(&mut world, spec, position_index));
@@ -300,12 +296,15 @@ impl HandWorld {
         world.step();
         let limits = core::array::from_fn(limits_rad);
         let snapshot = State::take(&world);
+        let gravity = world.gravity;
         let mut out = Self {
             cfg: *cfg,
             world,
             snapshot,
             joints,
-            base,
+            base_m: 0.0,
+            base_velocity: 0.0,
+            gravity,
             tips,
             segments: body_of,
             floor,
@@ -321,6 +320,9 @@ impl HandWorld {
     /// arguments (tested), without rebuilding.
     pub fn reset(&mut self) {
         self.snapshot.restore(&mut self.world);
+        self.world.gravity = self.gravity;
+        self.base_m = 0.0;
+        self.base_velocity = 0.0;
         self.sensors = self.read_sensors();
     }
 
@@ -333,21 +335,24 @@ impl HandWorld {
     pub fn segment_pose(&self, index: usize) -> Option<Pose> {
         self.segments
             .get(index)
-            .map(|b| *self.world.bodies[*b].position())
+            .map(|b| self.to_world(*self.world.bodies[*b].position()))
     }
 
-    /// The object's pose, if there is one.
+    /// The object's pose in the world frame, if there is one.
     pub fn object_pose(&self) -> Option<Pose> {
-        self.object.map(|(b, _)| *self.world.bodies[b].position())
+        self.object
+            .map(|(b, _)| self.to_world(*self.world.bodies[b].position()))
     }
 
     /// The base height above its start pose now (m).
     pub fn base_height_m(&self) -> f32 {
-        self.base
-            .first()
-            .and_then(|h| self.world.multibody_joints.get(*h))
-            .and_then(|(mb, link)| mb.link(link))
-            .map_or(0.0, |l| l.joint.coords()[0])
+        self.base_m
+    }
+
+    /// A pose of the simulated (hand) frame in the world frame: the hand frame is the
+    /// world frame raised by the base height.
+    fn to_world(&self, pose: Pose) -> Pose {
+        Pose::from_translation(Vector::Y * self.base_m) * pose
     }
 
     /// Joint angles in radians (`shared::joints` order).
@@ -363,9 +368,8 @@ impl HandWorld {
             .map_or(0.0, |l| l.joint.coords()[3])
     }
 
-    /// Sets every motor's velocity target by Eq. 20 and the base's velocity so that it
-    /// reaches `base_height_m` at the end of the control step.
-    fn drive(&mut self, targets_centideg: &[i16; JOINT_COUNT], base_height_m: f32) {
+    /// Sets every motor's velocity target by Eq. 20.
+    fn drive(&mut self, targets_centideg: &[i16; JOINT_COUNT]) {
         let angles = self.joint_angles_rad();
         for j in 0..JOINT_COUNT {
             let [lo, hi] = self.limits[j];
@@ -381,21 +385,21 @@ impl HandWorld {
                     .set_motor_velocity(JointAxis::AngX, v, self.cfg.motor_velocity_factor);
             }
         }
-        // Each chain closes its own error: the five palm pieces stay together.
-        for h in &self.base {
-            if let Some((mb, link)) = self.world.multibody_joints.get_mut(*h)
-                && let Some(l) = mb.link_mut(link)
-            {
-                let v = if base_height_m.is_finite() {
-                    (base_height_m - l.joint.coords()[0]) / CONTROL_STEP_S
-                } else {
-                    0.0
-                };
-                l.joint
-                    .data
-                    .set_motor_velocity(JointAxis::LinX, v, BASE_MOTOR_FACTOR);
-            }
-        }
+    }
+
+    /// Moves the frame to base height `to_m` over one control step of `substeps` physics
+    /// steps: sets the inertial gravity g − ḧ (ḧ from this step's and the last step's
+    /// velocity) and returns the floor's height in the hand frame after each substep.
+    fn move_base(&mut self, to_m: f32) -> impl Iterator<Item = f32> + use<> {
+        let from = self.base_m;
+        let to = if to_m.is_finite() { to_m } else { from };
+        let velocity = (to - from) / CONTROL_STEP_S;
+        let acceleration = (velocity - self.base_velocity) / CONTROL_STEP_S;
+        self.world.gravity = self.gravity - Vector::Y * acceleration;
+        self.base_m = to;
+        self.base_velocity = velocity;
+        let n = self.cfg.substeps.max(1);
+        (1..=n).map(move |k| -(from + (to - from) * k as f32 / n as f32))
     }
 
     fn touching(&self, a: ColliderHandle, b: Option<ColliderHandle>) -> bool {
@@ -405,6 +409,7 @@ impl HandWorld {
 
     fn read_sensors(&self) -> Sensors {
         let object_collider = self.object.map(|(_, c)| c);
+        let floor_collider = self.floor.map(|(_, c)| c);
         let mut touch = [false; TOUCH_COUNT];
         let mut rays = [0.0; TOUCH_COUNT];
         let mut object_touched = false;
@@ -424,7 +429,10 @@ impl HandWorld {
         for (t, tip) in self.tips.iter().enumerate() {
             let on_object = self.touching(tip.collider, object_collider);
             object_touched |= on_object;
-            touch[t] = on_object || self.touching(tip.collider, self.floor);
+            touch[t] = on_object || self.touching(tip.collider, floor_collider);
+            if object_collider.is_none() {
+                continue; // nothing a ray can see (environment 1)
+            }
             let pose = self.world.bodies[tip.body].position();
             let ray = Ray::new(
                 pose.transform_point(tip.point),
@@ -436,8 +444,8 @@ impl HandWorld {
         }
         let (object_height_m, object_on_floor) = match self.object {
             Some((b, c)) => (
-                Some(self.world.bodies[b].translation().y),
-                self.touching(c, self.floor),
+                Some(self.world.bodies[b].translation().y + self.base_m),
+                self.touching(c, floor_collider),
             ),
             None => (None, false),
         };
@@ -510,8 +518,11 @@ fn insert_object(
 
 impl World for HandWorld {
     fn step(&mut self, targets_centideg: &[i16; JOINT_COUNT], base_height_m: f32) -> Sensors {
-        self.drive(targets_centideg, base_height_m);
-        for _ in 0..self.cfg.substeps.max(1) {
+        self.drive(targets_centideg);
+        for floor_y in self.move_base(base_height_m) {
+            if let Some((b, _)) = self.floor {
+                self.world.bodies[b].set_next_kinematic_translation(Vector::Y * floor_y);
+            }
             self.world.step();
         }
         self.sensors = self.read_sensors();
