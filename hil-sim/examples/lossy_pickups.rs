@@ -8,9 +8,8 @@
 use std::time::Duration;
 
 use anyhow::{Context, Result};
-use myogrip_hil_sim::controller::{self, ControllerOptions, Injections};
-use myogrip_hil_sim::hand::{self, Hand, HandOptions, Outputs, Pacing, RunLimits};
-use myogrip_host::can_link::MemoryBus;
+use myogrip_hil_sim::hand::HandOptions;
+use myogrip_hil_sim::memory_loop;
 use myogrip_host::emg_data::{Dataset, Participant, synthetic};
 use myogrip_host::tasks::Trace;
 use myogrip_shared::joints::JOINT_COUNT;
@@ -19,59 +18,21 @@ const LOSS: f64 = 0.05;
 const STEPS: u32 = 1200;
 
 fn episode(image: &[u8], object: &str, seed: u64) -> Result<Trace> {
-    let bus = MemoryBus::new();
-    let mut hand_link = bus.node();
-    let ctrl_link = bus.node();
-    let mut hand = Hand::new(HandOptions {
+    let hand = HandOptions {
         object: Some(object.to_owned()),
         steps: STEPS,
         drop_targets: LOSS,
         seed,
         ..HandOptions::default()
-    })?;
-    let hand_thread = std::thread::spawn(move || {
-        let limits = RunLimits {
-            episodes: Some(1),
-            wall: Some(Duration::from_secs(600)),
-        };
-        let mut outputs = Outputs {
-            trace: None,
-            log: None,
-            json: false,
-        };
-        hand::run(
-            &mut hand_link,
-            &mut hand,
-            Pacing::Lockstep,
-            &limits,
-            &mut outputs,
-        )
-    });
-    // The hand listens before the controller boots (its heartbeat 0 starts step 1).
-    std::thread::sleep(Duration::from_millis(50));
-    let opts = ControllerOptions {
-        recording: synthetic::recording(Participant::A, 1),
-        trained_on: Dataset::One,
-        lockstep: true,
-        lockstep_timeout: Duration::from_secs(2),
-        model: Some(image.to_vec()),
-        store: None,
-        injections: Injections::default(),
-        episode_ticks: u64::from(STEPS),
-        exit_after_episode: Some(5),
-        max_wall: Some(Duration::from_secs(600)),
-        log: None,
-        events: None,
     };
-    let ctrl_thread = std::thread::spawn(move || controller::run(ctrl_link, opts));
-    let traces = hand_thread
-        .join()
-        .map_err(|_| anyhow::anyhow!("hand thread panicked"))??;
-    let _ = ctrl_thread.join();
-    traces
-        .into_iter()
-        .next()
-        .context("the hand finished no episode")
+    let recording = synthetic::recording(Participant::A, 1);
+    memory_loop::episode(
+        image,
+        &recording,
+        Dataset::One,
+        hand,
+        Duration::from_secs(600),
+    )
 }
 
 fn main() -> Result<()> {

@@ -10,6 +10,7 @@
 //! - [`controller`]: the firmware core (`myogrip_firmware::controller`, unchanged) fed with
 //!   the trainer's EMG sample stream on a virtual clock; bin `myogrip-controller`.
 //! - [`buslog`]: the candump log both write.
+//! - [`memory_loop`]: one episode of both on the in-process bus (tests, measurements).
 //!
 //! Why the host board lives here and not in `firmware/src/boards/host`: its EMG source is
 //! the trainer's own sample stream (`myogrip_host::emg_data`), and the firmware crate must
@@ -19,6 +20,7 @@ pub mod board;
 pub mod buslog;
 pub mod controller;
 pub mod hand;
+pub mod memory_loop;
 
 /// SplitMix64: the seeded generator of the fault injectors.
 pub fn splitmix(state: &mut u64) -> u64 {

@@ -3,9 +3,8 @@
 //! EMG. The same code runs over vcan0 in the VM (tests/src/bin/sil.rs).
 use std::time::Duration;
 
-use myogrip_hil_sim::controller::{self, ControllerOptions, Injections};
-use myogrip_hil_sim::hand::{self, Hand, HandOptions, Outputs, Pacing, RunLimits};
-use myogrip_host::can_link::MemoryBus;
+use myogrip_hil_sim::hand::HandOptions;
+use myogrip_hil_sim::memory_loop;
 use myogrip_host::emg_data::{Dataset, EmgRecording, Participant, calibrate, synthetic};
 use myogrip_host::sim::{HandWorld, WorldConfig, objects};
 use myogrip_host::tasks::{Env, Trace, run_episode};
@@ -39,59 +38,14 @@ fn reference(image: &[u8], rec: &EmgRecording, object: &str) -> Trace {
         .unwrap()
 }
 
-/// One SIL episode on a memory bus; `drop_targets` is the hand's frame loss.
+/// One SIL episode on the memory bus.
 fn sil(image: &[u8], rec: &EmgRecording, object: &str) -> Trace {
-    let bus = MemoryBus::new();
-    let mut hand_link = bus.node();
-    let ctrl_link = bus.node();
-    let mut hand = Hand::new(HandOptions {
+    let hand = HandOptions {
         object: Some(object.to_owned()),
         steps: STEPS,
         ..HandOptions::default()
-    })
-    .unwrap();
-    let hand_thread = std::thread::spawn(move || {
-        let limits = RunLimits {
-            episodes: Some(1),
-            wall: Some(Duration::from_secs(120)),
-        };
-        let mut outputs = Outputs {
-            trace: None,
-            log: None,
-            json: false,
-        };
-        hand::run(
-            &mut hand_link,
-            &mut hand,
-            Pacing::Lockstep,
-            &limits,
-            &mut outputs,
-        )
-        .unwrap()
-    });
-    // The hand is listening before the controller boots (its heartbeat 0 starts step 1).
-    std::thread::sleep(Duration::from_millis(50));
-    let opts = ControllerOptions {
-        recording: rec.clone(),
-        trained_on: Dataset::One,
-        lockstep: true,
-        lockstep_timeout: Duration::from_secs(2),
-        model: Some(image.to_vec()),
-        store: None,
-        injections: Injections::default(),
-        episode_ticks: u64::from(STEPS),
-        exit_after_episode: Some(3),
-        max_wall: Some(Duration::from_secs(120)),
-        log: None,
-        events: None,
     };
-    let ctrl_thread = std::thread::spawn(move || controller::run(ctrl_link, opts).unwrap());
-    let traces = hand_thread.join().unwrap();
-    ctrl_thread.join().unwrap();
-    traces
-        .into_iter()
-        .next()
-        .expect("the hand finished an episode")
+    memory_loop::episode(image, rec, Dataset::One, hand, Duration::from_secs(120)).unwrap()
 }
 
 #[test]

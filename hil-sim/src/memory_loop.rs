@@ -1,0 +1,75 @@
+//! One SIL episode on the in-process bus (no CAN needed): the hand and the firmware core in
+//! two threads, lock-step — the closed loop of the VM's SIL tests, bit for bit, for
+//! in-process tests (`tests/closed_loop.rs`) and measurements
+//! (`examples/lossy_pickups.rs`).
+use std::time::Duration;
+
+use anyhow::{Context, Result, anyhow};
+use myogrip_host::can_link::MemoryBus;
+use myogrip_host::emg_data::{Dataset, EmgRecording};
+use myogrip_host::tasks::Trace;
+
+use crate::controller::{self, ControllerOptions, Injections};
+use crate::hand::{self, Hand, HandOptions, Outputs, Pacing, RunLimits};
+
+/// Flies `image` (a model file) trained on `trained_on` of `recording` through one
+/// episode of `hand` (object, steps, frame loss…), giving up after `wall`; returns the
+/// hand's trace.
+pub fn episode(
+    image: &[u8],
+    recording: &EmgRecording,
+    trained_on: Dataset,
+    hand: HandOptions,
+    wall: Duration,
+) -> Result<Trace> {
+    let bus = MemoryBus::new();
+    let mut hand_link = bus.node();
+    let ctrl_link = bus.node();
+    let steps = hand.steps;
+    let mut hand = Hand::new(hand)?;
+    let hand_thread = std::thread::spawn(move || {
+        let limits = RunLimits {
+            episodes: Some(1),
+            wall: Some(wall),
+        };
+        let mut outputs = Outputs {
+            trace: None,
+            log: None,
+            json: false,
+        };
+        hand::run(
+            &mut hand_link,
+            &mut hand,
+            Pacing::Lockstep,
+            &limits,
+            &mut outputs,
+        )
+    });
+    // The hand is listening before the controller boots (its heartbeat 0 starts step 1).
+    std::thread::sleep(Duration::from_millis(50));
+    let opts = ControllerOptions {
+        recording: recording.clone(),
+        trained_on,
+        lockstep: true,
+        lockstep_timeout: Duration::from_secs(2),
+        model: Some(image.to_vec()),
+        store: None,
+        injections: Injections::default(),
+        episode_ticks: u64::from(steps),
+        exit_after_episode: Some(3),
+        max_wall: Some(wall),
+        log: None,
+        events: None,
+    };
+    let ctrl_thread = std::thread::spawn(move || controller::run(ctrl_link, opts));
+    let traces = hand_thread
+        .join()
+        .map_err(|_| anyhow!("the hand thread panicked"))??;
+    ctrl_thread
+        .join()
+        .map_err(|_| anyhow!("the controller thread panicked"))??;
+    traces
+        .into_iter()
+        .next()
+        .context("the hand finished no episode")
+}
