@@ -12,7 +12,7 @@
 //! kinematic multibody root cannot be moved in rapier 0.36.1 (its pose is overwritten every
 //! step). The earlier way to move the hand, a stiff prismatic velocity motor at the root of
 //! each chain, added one DOF and one link to every chain; the mass matrices are most of a
-//! step's time, and dropping it made a step ≈ 1.5× cheaper. A translating frame changes no
+//! step's time, and dropping it made a step ≈ 1.35× cheaper. A translating frame changes no
 //! physics: the relative motion of hand, object and floor obeys the same equations.
 use myogrip_shared::joints::{JOINT_COUNT, JOINTS, TOUCH_COUNT};
 use rapier3d::prelude::*;
