@@ -466,7 +466,6 @@ fn rejections(ctx: &Ctx) -> Result<()> {
     Ok(())
 }
 
-/// 5 % of the target frames lost in the hand's receive path; the model provisioned at boot.
 /// The loss seeds of the 5 % frame-loss test: a grasp in rapier is a chaotic contact
 /// problem, and one seed's loss pattern says little about the loop (one seed's outcome
 /// flips with any change to the agent), so the test runs several and counts.
@@ -497,8 +496,9 @@ fn lossy(ctx: &Ctx, object: &str) -> Result<()> {
     Ok(())
 }
 
-/// One pickup with ≈ 5 % of the target frames lost (loss seed `seed`): the episode runs to
-/// its end with that loss; the outcome is returned for [`lossy`] to count.
+/// One pickup with ≈ 5 % of the target frames lost in the hand's receive path (loss seed
+/// `seed`), the model provisioned at boot: the episode runs to its end with that loss; the
+/// outcome is returned for [`lossy`] to count.
 fn lossy_episode(ctx: &Ctx, object: &str, seed: u64) -> Result<Outcome> {
     let trace_path = path(&format!("lossy-{object}-{seed}.csv"));
     let seed_arg = seed.to_string();
