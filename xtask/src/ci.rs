@@ -22,6 +22,7 @@ pub fn run() -> Result<()> {
         timings.push((name, t.elapsed().as_secs_f64()));
         Ok(())
     };
+    warn_if_disk_is_short();
     step("setup", &mut setup::run)?;
     step("fmt", &mut || {
         sh::run(cargo().args(["fmt", "--all", "--check"]))
@@ -53,4 +54,53 @@ pub fn run() -> Result<()> {
         println!("  {name:<12} {secs:>6.1} s");
     }
     Ok(())
+}
+
+/// What a clean clone's CI run leaves in its `target/`: 9.8-11 GiB over six runs on this
+/// machine kind, plus the tool cache (under 0.5 GiB) on a first run. A full disk otherwise surfaces minutes later
+/// as a linker's "No space left on device" in whichever step is building.
+const DISK_NEEDED_GIB: f64 = 12.0;
+
+/// Prints the free space under the workspace and warns when a run may not fit.
+fn warn_if_disk_is_short() {
+    let root = sh::root();
+    let Some(free_gib) = free_gib(&root) else {
+        println!(
+            "ci: cannot read the free space under {} (df failed)",
+            root.display()
+        );
+        return;
+    };
+    println!("ci: {free_gib:.1} GiB free under {}", root.display());
+    if free_gib < DISK_NEEDED_GIB {
+        println!(
+            "ci: WARNING: a clean run needs about {DISK_NEEDED_GIB:.0} GiB; \
+             free space (old clones' target/ folders) or the build may fail with \
+             \"No space left on device\""
+        );
+    }
+}
+
+/// Free space of the filesystem holding `dir`, from POSIX `df -Pk` (1024-byte blocks).
+fn free_gib(dir: &std::path::Path) -> Option<f64> {
+    let out = sh::output(Command::new("df").arg("-Pk").arg(dir))?;
+    let kib: f64 = out
+        .lines()
+        .nth(1)?
+        .split_whitespace()
+        .nth(3)?
+        .parse()
+        .ok()?;
+    Some(kib / (1024.0 * 1024.0))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn free_space_is_read_from_df() {
+        let gib = free_gib(&sh::root()).expect("df -Pk reads the workspace's filesystem");
+        assert!(gib > 0.0 && gib < 1.0e6, "{gib} GiB");
+    }
 }
