@@ -57,8 +57,9 @@ pub fn run() -> Result<()> {
 }
 
 /// What a clean clone's CI run leaves in its `target/`: 9.8-11 GiB over six runs on this
-/// machine kind, plus the tool cache (under 0.5 GiB) on a first run. A full disk otherwise surfaces minutes later
-/// as a linker's "No space left on device" in whichever step is building.
+/// machine kind, plus the tool cache (under 0.5 GiB) on a first run. A full disk otherwise
+/// surfaces minutes later as a linker's "No space left on device" in whichever step is
+/// building.
 const DISK_NEEDED_GIB: f64 = 12.0;
 
 /// Prints the free space under the workspace and warns when a run may not fit.

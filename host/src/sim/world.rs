@@ -52,11 +52,11 @@ pub struct WorldConfig {
     /// error. Measured with the scripted grasp over 8 positions: kv 0.2 holds Cuboid0 7/8
     /// and Sphere2 7/8, kv 1.0 6/8 and 2/8 (`hold_sweep`); stiffer motors squeeze
     /// violently into rapier's soft contacts (kv 1–10 held 2–5 of 8 with the earlier base).
-    /// Free joints follow Eq. 20 to ≤ 1.8 % (finger bases; the rest ≤ 0.7 %); the thumb's
-    /// 1st and 2nd joints deviate by up to 11.2 % and 7.1 % while moving (gravity on the
-    /// whole thumb, and the solver's one Gauss–Seidel pass per substep over a coupled
-    /// chain). Measured in the hand frame over a half-range move, from its 5th step; all
-    /// settle on their targets (tested in `sim_sensors`).
+    /// The thumb's 1st and 2nd joints deviate from Eq. 20 by up to 11.2 % and 7.1 % while
+    /// moving (gravity on the whole thumb, and the solver's one Gauss–Seidel pass per
+    /// substep over a coupled chain); the finger bases by ≤ 1.8 %, the rest by ≤ 0.7 %.
+    /// Measured in the hand frame over a half-range move, from its 5th step; all settle on
+    /// their targets (tested in `sim_sensors`).
     pub motor_velocity_factor: f32,
     /// Viscous damping of every revolute joint (N·m·s/rad; rapier's multibody default is
     /// 0.1, and 0 lets fingers jitter in contact).
