@@ -9,7 +9,7 @@ use myogrip_shared::model::{
     CRC, CRC_LEN, HEADER_LEN, Header, JointTable, MAX_BODY_BYTES, Model, ModelError, TimeBase,
     WeightFormat,
 };
-use myogrip_shared::network::{JointRangeCentideg, Topology};
+use myogrip_shared::network::{JointRangeCentideg, Topology, Wiring};
 
 /// The file CRC is CRC-32/ISO-HDLC: its catalogue check value, and zlib's value of a
 /// longer text (every byte value, so the bitwise update sees each one).
@@ -32,7 +32,11 @@ fn header_table() {
         (&[b'M', b'Y', b'O', b'G', 0x01, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00],
             Ok(Header { version: 1, flags: 0, body_len: 0 })),
         (&[b'M', b'Y', b'O', b'G', 0x02, 0x00, 0x00, 0x00, 0xCB, 0x00, 0x00, 0x00],
-            Err(ModelError::UnsupportedVersion { found: 2 })),
+            Ok(Header { version: 2, flags: 0, body_len: 203 })),
+        (&[b'M', b'Y', b'O', b'G', 0x03, 0x00, 0x00, 0x00, 0xCB, 0x00, 0x00, 0x00],
+            Err(ModelError::UnsupportedVersion { found: 3 })),
+        (&[b'M', b'Y', b'O', b'G', 0x00, 0x00, 0x00, 0x00, 0xCB, 0x00, 0x00, 0x00],
+            Err(ModelError::UnsupportedVersion { found: 0 })),
         (&[b'M', b'Y', b'O', b'G', 0x00, 0x01, 0x00, 0x00, 0xCB, 0x00, 0x00, 0x00],
             Err(ModelError::UnsupportedVersion { found: 0x0100 })),
         (&[b'M', b'Y', b'O', b'G', 0x01, 0x00, 0x01, 0x00, 0xCB, 0x00, 0x00, 0x00],
@@ -100,9 +104,64 @@ fn tiny_features() -> FeatureParams {
 /// varint index then the fields; fixed arrays and structs as their fields in order, no
 /// length; byte slices as a varint length then the bytes). The varints were re-checked
 /// with a ten-line Python encoder; the CRC (the only value not derivable by hand) with
+/// Python's `zlib.crc32` over bytes 0..216.
+#[rustfmt::skip]
+const TINY_FILE: [u8; 220] = [
+    // header: magic, version 2, flags 0, body length 204 (0xCC)
+    b'M', b'Y', b'O', b'G', 0x02, 0x00, 0x00, 0x00, 0xCC, 0x00, 0x00, 0x00,
+    // topology: inputs 6, hidden 1, outputs 16 (raw u8s), wiring Full = variant 2
+    0x06, 0x01, 0x10, 0x02,
+    // features: rate 2_667_683 mHz = varint A3 E9 A2 01; TEMG 5; channels 1; high-pass 50;
+    // emgmax 8192 = varint 80 40
+    0xA3, 0xE9, 0xA2, 0x01, 0x05, 0x01, 0x32, 0x80, 0x40,
+    // iemgmax: 0.5 (0x3F000000 LE), then 7 × 0.0
+    0x00, 0x00, 0x00, 0x3F,
+    0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00,
+    0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00,
+    // control period 10_000 µs = varint 90 4E; time base Realtime = variant 0
+    0x90, 0x4E, 0x00,
+    // joint table, (min, max) centidegrees, zig-zag: -1000 → 1999 = CF 0F, 8000 → 16000 =
+    // 80 7D, 6000 → 12000 = E0 5D, 0 → 00, 9000 → 18000 = D0 8C 01, 10000 → 20000 =
+    // A0 9C 01, -4500 → 8999 = A7 46
+    0xCF, 0x0F, 0x80, 0x7D,         // thumb_1  -10 .. 80
+    0xCF, 0x0F, 0xE0, 0x5D,         // thumb_2  -10 .. 60
+    0x00, 0xD0, 0x8C, 0x01,         // thumb_3    0 .. 90
+    0x00, 0xD0, 0x8C, 0x01,         // thumb_4    0 .. 90
+    0xCF, 0x0F, 0xD0, 0x8C, 0x01,   // index_1  -10 .. 90
+    0x00, 0xA0, 0x9C, 0x01,         // index_2    0 .. 100
+    0xA7, 0x46, 0xD0, 0x8C, 0x01,   // index_3  -45 .. 90
+    0xCF, 0x0F, 0xD0, 0x8C, 0x01,   // middle
+    0x00, 0xA0, 0x9C, 0x01,
+    0xA7, 0x46, 0xD0, 0x8C, 0x01,
+    0xCF, 0x0F, 0xD0, 0x8C, 0x01,   // ring
+    0x00, 0xA0, 0x9C, 0x01,
+    0xA7, 0x46, 0xD0, 0x8C, 0x01,
+    0xCF, 0x0F, 0xD0, 0x8C, 0x01,   // little
+    0x00, 0xA0, 0x9C, 0x01,
+    0xA7, 0x46, 0xD0, 0x8C, 0x01,
+    // weight format I16Pow2 = variant 0, hidden shift 12, output shift 13
+    0x00, 0x0C, 0x0D,
+    // weights: 80 bytes (varint 0x50), here simply the bytes 0x00..=0x4F
+    0x50,
+    0x00, 0x01, 0x02, 0x03, 0x04, 0x05, 0x06, 0x07, 0x08, 0x09, 0x0A, 0x0B, 0x0C, 0x0D, 0x0E, 0x0F,
+    0x10, 0x11, 0x12, 0x13, 0x14, 0x15, 0x16, 0x17, 0x18, 0x19, 0x1A, 0x1B, 0x1C, 0x1D, 0x1E, 0x1F,
+    0x20, 0x21, 0x22, 0x23, 0x24, 0x25, 0x26, 0x27, 0x28, 0x29, 0x2A, 0x2B, 0x2C, 0x2D, 0x2E, 0x2F,
+    0x30, 0x31, 0x32, 0x33, 0x34, 0x35, 0x36, 0x37, 0x38, 0x39, 0x3A, 0x3B, 0x3C, 0x3D, 0x3E, 0x3F,
+    0x40, 0x41, 0x42, 0x43, 0x44, 0x45, 0x46, 0x47, 0x48, 0x49, 0x4A, 0x4B, 0x4C, 0x4D, 0x4E, 0x4F,
+    // CRC-32/ISO-HDLC of the 216 bytes above, LE: 0x8B9EC926
+    0x26, 0xC9, 0x9E, 0x8B,
+];
+
+/// The tiny model's version-1 file (no wiring byte: read as `Wiring::Full`), byte by byte. Derived by hand from the layout in
+/// `shared::model` and the postcard wire spec (unsigned integers as LEB128 varints, 7 bits
+/// a byte, low group first, high bit = more; signed as zig-zag `(n << 1) ^ (n >> 15)` then
+/// varint; `u8` as one raw byte; `f32` as 4 LE bytes; unit and struct enum variants as a
+/// varint index then the fields; fixed arrays and structs as their fields in order, no
+/// length; byte slices as a varint length then the bytes). The varints were re-checked
+/// with a ten-line Python encoder; the CRC (the only value not derivable by hand) with
 /// Python's `zlib.crc32` over bytes 0..215.
 #[rustfmt::skip]
-const TINY_FILE: [u8; 219] = [
+const TINY_FILE_V1: [u8; 219] = [
     // header: magic, version 1, flags 0, body length 203 (0xCB)
     b'M', b'Y', b'O', b'G', 0x01, 0x00, 0x00, 0x00, 0xCB, 0x00, 0x00, 0x00,
     // topology: inputs 6, hidden 1, outputs 16 (raw u8s)
@@ -164,6 +223,7 @@ fn tiny_model() -> Model<'static> {
             inputs: 6,
             hidden: 1,
             outputs: 16,
+            wiring: Wiring::Full,
         },
         features: tiny_features(),
         control_period_us: 10_000,
@@ -188,22 +248,68 @@ fn tiny_model_encodes_to_the_pinned_bytes() {
 
 #[test]
 fn pinned_bytes_decode_to_the_tiny_model_without_copying() {
-    let (header, model) = Model::decode_with_header(&TINY_FILE).unwrap();
-    assert_eq!(
-        header,
-        Header {
-            version: 1,
-            flags: 0,
-            body_len: 203
+    for (file, version, body_len) in [(&TINY_FILE[..], 2, 204), (&TINY_FILE_V1[..], 1, 203)] {
+        let (header, model) = Model::decode_with_header(file).unwrap();
+        assert_eq!(
+            header,
+            Header {
+                version,
+                flags: 0,
+                body_len
+            }
+        );
+        assert_eq!(model, tiny_model(), "version {version}");
+        // Zero copy: the weights are the file's own 80 bytes just before the CRC.
+        let weights_at = file.len() - CRC_LEN - 80;
+        assert!(core::ptr::eq(
+            model.weights.as_ptr(),
+            file[weights_at..].as_ptr()
+        ));
+    }
+}
+
+/// A version-1 file is a full-wiring network: it re-encodes as version 2 with the wiring
+/// byte, and decodes to the same model again.
+#[test]
+fn version_1_files_upgrade_to_version_2_on_encode() {
+    let model = Model::decode(&TINY_FILE_V1).unwrap();
+    assert_eq!(model.topology.wiring, Wiring::Full);
+    let mut buf = [0u8; 512];
+    let n = model.encode(&mut buf).unwrap();
+    assert_eq!(&buf[..n], &TINY_FILE[..]);
+}
+
+/// The wiring byte is the `Wiring` variant index; an unknown index is a body error, and a
+/// layered wiring with the full wiring's weight count is a shape error.
+#[test]
+fn wiring_byte_is_pinned_and_checked() {
+    let wiring_at = HEADER_LEN + 3;
+    assert_eq!(TINY_FILE[wiring_at], 2);
+    let mut file = TINY_FILE;
+    let recrc = |file: &mut [u8; 220]| {
+        let n = file.len() - CRC_LEN;
+        let crc = CRC.checksum(&file[..n]).to_le_bytes();
+        file[n..].copy_from_slice(&crc);
+    };
+    file[wiring_at] = 3;
+    recrc(&mut file);
+    assert!(matches!(Model::decode(&file), Err(ModelError::Body(_))));
+    for (index, wiring) in [(0, Wiring::Layered), (1, Wiring::LayeredBias)] {
+        file[wiring_at] = index;
+        recrc(&mut file);
+        let expected = 2 * Topology {
+            wiring,
+            ..tiny_model().topology
         }
-    );
-    assert_eq!(model, tiny_model());
-    // Zero copy: the weights are the file's own 80 bytes just before the CRC.
-    let weights_at = TINY_FILE.len() - CRC_LEN - 80;
-    assert!(core::ptr::eq(
-        model.weights.as_ptr(),
-        TINY_FILE[weights_at..].as_ptr()
-    ));
+        .param_count();
+        assert!(
+            matches!(
+                Model::decode(&file),
+                Err(ModelError::Shape(myogrip_shared::model::ShapeError::WeightBytes { expected: e, found: 80 })) if e == expected
+            ),
+            "{wiring:?}"
+        );
+    }
 }
 
 #[test]

@@ -8,7 +8,7 @@ use myogrip_shared::model::{
     EncodeError, JointTable, MAX_CONTROL_PERIOD_US, MAX_MODEL_BYTES, MIN_CONTROL_PERIOD_US, Model,
     ModelError, TimeBase, WeightFormat,
 };
-use myogrip_shared::network::{JointRangeCentideg, MAX_HIDDEN, MAX_WEIGHT_SHIFT, Topology};
+use myogrip_shared::network::{JointRangeCentideg, MAX_HIDDEN, MAX_WEIGHT_SHIFT, Topology, Wiring};
 use proptest::prelude::*;
 
 /// Everything a valid model is made of, owned (the model borrows the weights).
@@ -16,6 +16,7 @@ use proptest::prelude::*;
 struct Parts {
     channels: u8,
     hidden: u8,
+    wiring: Wiring,
     iemgmax: Vec<f32>,
     period: u32,
     time_base: TimeBase,
@@ -31,6 +32,7 @@ impl Parts {
         Model {
             topology: Topology {
                 hidden: self.hidden,
+                wiring: self.wiring,
                 ..Topology::for_channels(self.channels)
             },
             features,
@@ -61,32 +63,39 @@ fn joint_table() -> impl Strategy<Value = JointTable> {
 }
 
 fn parts() -> impl Strategy<Value = Parts> {
-    (1u8..=MAX_CHANNELS as u8, 1u8..=MAX_HIDDEN as u8).prop_flat_map(|(channels, hidden)| {
-        let topology = Topology {
-            hidden,
-            ..Topology::for_channels(channels)
-        };
-        (
-            proptest::collection::vec(-0.999f32..=1.0, usize::from(channels)),
-            MIN_CONTROL_PERIOD_US..=MAX_CONTROL_PERIOD_US,
-            prop_oneof![Just(TimeBase::Realtime), Just(TimeBase::Paper)],
-            joint_table(),
-            (0..=MAX_WEIGHT_SHIFT, 0..=MAX_WEIGHT_SHIFT),
-            proptest::collection::vec(any::<u8>(), 2 * topology.param_count()),
-        )
-            .prop_map(
-                move |(iemgmax, period, time_base, joints, shifts, weights)| Parts {
-                    channels,
-                    hidden,
-                    iemgmax,
-                    period,
-                    time_base,
-                    joints,
-                    shifts,
-                    weights,
-                },
+    (
+        1u8..=MAX_CHANNELS as u8,
+        1u8..=MAX_HIDDEN as u8,
+        proptest::sample::select(Wiring::ALL.to_vec()),
+    )
+        .prop_flat_map(|(channels, hidden, wiring)| {
+            let topology = Topology {
+                hidden,
+                wiring,
+                ..Topology::for_channels(channels)
+            };
+            (
+                proptest::collection::vec(-0.999f32..=1.0, usize::from(channels)),
+                MIN_CONTROL_PERIOD_US..=MAX_CONTROL_PERIOD_US,
+                prop_oneof![Just(TimeBase::Realtime), Just(TimeBase::Paper)],
+                joint_table(),
+                (0..=MAX_WEIGHT_SHIFT, 0..=MAX_WEIGHT_SHIFT),
+                proptest::collection::vec(any::<u8>(), 2 * topology.param_count()),
             )
-    })
+                .prop_map(
+                    move |(iemgmax, period, time_base, joints, shifts, weights)| Parts {
+                        channels,
+                        hidden,
+                        wiring,
+                        iemgmax,
+                        period,
+                        time_base,
+                        joints,
+                        shifts,
+                        weights,
+                    },
+                )
+        })
 }
 
 proptest! {
@@ -114,6 +123,7 @@ fn encode_refuses_invalid_models_and_writes_nothing() {
     let parts = Parts {
         channels: 3,
         hidden: 30,
+        wiring: Wiring::Full,
         iemgmax: vec![1.0; 3],
         period: 10_000,
         time_base: TimeBase::Realtime,
@@ -147,6 +157,7 @@ fn body_overhead_bound_holds_for_the_longest_fields() {
             inputs: MAX_INPUTS as u8,
             hidden: MAX_HIDDEN as u8,
             outputs: MAX_OUTPUTS as u8,
+            wiring: Wiring::Full,
         },
         features: FeatureParams {
             rate_mhz: u32::MAX,

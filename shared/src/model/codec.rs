@@ -1,8 +1,9 @@
 //! Encoding, decoding and validation of [`Model`].
 
 use super::{
-    BodyError, CRC, CRC_LEN, EncodeError, Field, HEADER_LEN, Header, MAX_BODY_BYTES,
-    MAX_CONTROL_PERIOD_US, MIN_CONTROL_PERIOD_US, Model, ModelError, ShapeError,
+    BodyError, CRC, CRC_LEN, EncodeError, FORMAT_VERSION_V1, Field, HEADER_LEN, Header,
+    MAX_BODY_BYTES, MAX_CONTROL_PERIOD_US, MIN_CONTROL_PERIOD_US, Model, ModelError, ModelV1,
+    ShapeError,
 };
 use crate::joints::{JOINT_COUNT, TOUCH_COUNT};
 use crate::network::NetworkQ;
@@ -17,8 +18,26 @@ pub(super) fn serialize_bytes<S: serde::Serializer>(
 }
 
 /// Length of the postcard body of `model`.
-fn body_size(model: &Model<'_>) -> postcard::Result<usize> {
+fn body_size<M: serde::Serialize>(model: &M) -> postcard::Result<usize> {
     postcard::serialize_with_flavor(model, postcard::ser_flavors::Size::default())
+}
+
+/// The whole of `body` as one canonical postcard `M`.
+fn parse_body<'a, M: serde::Serialize + serde::Deserialize<'a>>(
+    body: &'a [u8],
+) -> Result<M, ModelError> {
+    let (model, rest) =
+        postcard::take_from_bytes::<M>(body).map_err(|e| ModelError::Body(e.into()))?;
+    if !rest.is_empty() {
+        return Err(ModelError::Body(BodyError::TrailingBytes {
+            extra: rest.len(),
+        }));
+    }
+    // Over-long varints decode to the same values: a canonical re-encoding is shorter.
+    if body_size(&model).ok() != Some(body.len()) {
+        return Err(ModelError::Body(BodyError::NonCanonical));
+    }
+    Ok(model)
 }
 
 impl<'a> Model<'a> {
@@ -150,17 +169,11 @@ impl<'a> Model<'a> {
             return Err(ModelError::CrcMismatch { stored, computed });
         }
         let body = covered.get(HEADER_LEN..).unwrap_or_default();
-        let (model, rest) =
-            postcard::take_from_bytes::<Model<'a>>(body).map_err(|e| ModelError::Body(e.into()))?;
-        if !rest.is_empty() {
-            return Err(ModelError::Body(BodyError::TrailingBytes {
-                extra: rest.len(),
-            }));
-        }
-        // Over-long varints decode to the same values: a canonical re-encoding is shorter.
-        if body_size(&model).ok() != Some(body.len()) {
-            return Err(ModelError::Body(BodyError::NonCanonical));
-        }
+        let model = if header.version == FORMAT_VERSION_V1 {
+            Model::from(parse_body::<ModelV1<'a>>(body)?)
+        } else {
+            parse_body::<Model<'a>>(body)?
+        };
         model.validate()?;
         Ok((header, model))
     }

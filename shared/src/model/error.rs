@@ -143,7 +143,8 @@ impl fmt::Display for ModelError {
             ),
             ModelError::UnsupportedVersion { found } => write!(
                 f,
-                "unsupported format version {found} (this reader knows {})",
+                "unsupported format version {found} (this reader knows {} and {})",
+                super::FORMAT_VERSION_V1,
                 super::FORMAT_VERSION
             ),
             ModelError::UnsupportedFlags { found } => {

@@ -1,6 +1,8 @@
 //! The fixed 12-byte header in front of the body.
 
-use super::{CRC_LEN, FORMAT_VERSION, HEADER_LEN, MAGIC, MAX_BODY_BYTES, ModelError};
+use super::{
+    CRC_LEN, FORMAT_VERSION, FORMAT_VERSION_V1, HEADER_LEN, MAGIC, MAX_BODY_BYTES, ModelError,
+};
 
 /// The header's fields after the magic.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -56,7 +58,7 @@ impl Header {
             });
         };
         let version = u16::from_le_bytes([fixed[4], fixed[5]]);
-        if version != FORMAT_VERSION {
+        if version != FORMAT_VERSION && version != FORMAT_VERSION_V1 {
             return Err(ModelError::UnsupportedVersion { found: version });
         }
         let flags = u16::from_le_bytes([fixed[6], fixed[7]]);

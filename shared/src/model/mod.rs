@@ -2,7 +2,7 @@
 //! self-checking blob (SPEC §1, §2, §4 Decisions: feature parameters, control period and
 //! EMG time base travel with the weights).
 //!
-//! # Byte layout (format version 1)
+//! # Byte layout (format version 2)
 //!
 //! | bytes            | content                                                        |
 //! | ---------------- | -------------------------------------------------------------- |
@@ -16,7 +16,8 @@
 //! The body is postcard (varint integers, zig-zag for signed, `f32` as 4 LE bytes, enums
 //! as a varint variant index, structs and arrays as their fields in order) of these fields:
 //!
-//! 1. `topology`: inputs, hidden, outputs (one byte each);
+//! 1. `topology`: inputs, hidden, outputs (one byte each), then the [`Wiring`] variant
+//!    index (version 2; version 1 has no such byte and always meant [`Wiring::Full`]);
 //! 2. `features`: [`FeatureParams`] (rate mHz, TEMG, channels, high-pass Hz, emgmax,
 //!    8 × iemgmax `f32`);
 //! 3. `control_period_us` (varint `u32`);
@@ -32,7 +33,15 @@
 //! [`Model::validate`].
 //!
 //! A file is accepted only if it is the canonical postcard encoding of a model that passes
-//! [`Model::validate`], so `encode(decode(bytes)) == bytes` for every accepted file.
+//! [`Model::validate`], so `encode(decode(bytes)) == bytes` for every accepted file of the
+//! current version.
+//!
+//! # Versions
+//!
+//! - 2 (written): the topology names its [`Wiring`].
+//! - 1 (read): the same body without the wiring byte; its networks are all
+//!   [`Wiring::Full`], and it decodes as such (re-encoding writes version 2). Any other
+//!   version is refused as [`ModelError::UnsupportedVersion`].
 
 mod codec;
 mod error;
@@ -46,13 +55,15 @@ use crate::emg::{FeatureParams, MAX_CHANNELS};
 use crate::joints::JOINT_COUNT;
 use crate::network::{
     JOINT_RANGES_CENTIDEG, JointRangeCentideg, MAX_HIDDEN, MAX_INPUTS, MAX_OUTPUTS, QuantWeights,
-    Topology,
+    Topology, Wiring,
 };
 
 /// First four bytes of every model file.
 pub const MAGIC: [u8; 4] = *b"MYOG";
-/// The one format version this code reads and writes.
-pub const FORMAT_VERSION: u16 = 1;
+/// The format version this code writes (and reads, beside [`FORMAT_VERSION_V1`]).
+pub const FORMAT_VERSION: u16 = 2;
+/// The previous format version, read as [`Wiring::Full`] networks.
+pub const FORMAT_VERSION_V1: u16 = 1;
 /// Bytes before the body.
 pub const HEADER_LEN: usize = 12;
 /// Bytes after the body.
@@ -74,6 +85,7 @@ pub const MAX_WEIGHT_BYTES: usize = 2 * Topology {
     inputs: MAX_INPUTS as u8,
     hidden: MAX_HIDDEN as u8,
     outputs: MAX_OUTPUTS as u8,
+    wiring: Wiring::Full,
 }
 .param_count();
 /// Upper bound of every body field except the weights themselves (including the weights'
@@ -129,6 +141,50 @@ pub struct Model<'a> {
     /// The weights as [`QuantWeights::bytes`].
     #[serde(borrow, serialize_with = "codec::serialize_bytes")]
     pub weights: &'a [u8],
+}
+
+/// The version-1 body: [`Model`] without the topology's wiring byte.
+#[derive(serde::Serialize, serde::Deserialize)]
+pub(crate) struct ModelV1<'a> {
+    topology: TopologyV1,
+    features: FeatureParams,
+    control_period_us: u32,
+    time_base: TimeBase,
+    joints: JointTable,
+    weight_format: WeightFormat,
+    #[serde(borrow, serialize_with = "codec::serialize_bytes")]
+    weights: &'a [u8],
+}
+
+#[derive(serde::Serialize, serde::Deserialize)]
+struct TopologyV1 {
+    inputs: u8,
+    hidden: u8,
+    outputs: u8,
+}
+
+impl<'a> From<ModelV1<'a>> for Model<'a> {
+    fn from(v1: ModelV1<'a>) -> Model<'a> {
+        let TopologyV1 {
+            inputs,
+            hidden,
+            outputs,
+        } = v1.topology;
+        Model {
+            topology: Topology {
+                inputs,
+                hidden,
+                outputs,
+                wiring: Wiring::Full,
+            },
+            features: v1.features,
+            control_period_us: v1.control_period_us,
+            time_base: v1.time_base,
+            joints: v1.joints,
+            weight_format: v1.weight_format,
+            weights: v1.weights,
+        }
+    }
 }
 
 impl<'a> Model<'a> {

@@ -83,6 +83,7 @@ mod tests {
             inputs: MAX_INPUTS as u8,
             hidden: MAX_HIDDEN as u8,
             outputs: MAX_OUTPUTS as u8,
+            wiring: super::super::Wiring::Full,
         };
         assert_eq!(max.check(), Ok(()));
         for bad in [
@@ -105,6 +106,7 @@ mod tests {
                 inputs: 255,
                 hidden: 255,
                 outputs: 255,
+                ..max
             },
         ] {
             assert_eq!(bad.check(), Err(NetworkError::TopologyOutOfRange(bad)));

@@ -10,6 +10,8 @@ use crate::fixed::{ACT_FRAC_BITS, ACT_ONE};
 pub const PACK_LANES: usize = 8;
 /// Length of an activation buffer: `[hidden | 1.0 | inputs | padding]` at the maxima.
 const MAX_ACTS: usize = round_up(MAX_HIDDEN + 1 + MAX_INPUTS);
+/// Length of the layered wirings' input buffer: `[inputs | 1.0 | padding]` at the maxima.
+const MAX_INS: usize = round_up(MAX_INPUTS + 1);
 /// The most groups a packed row has (a hidden row at the maxima): what a [`PackedLayer`]
 /// kernel must handle.
 pub const MAX_ROW_GROUPS: usize = MAX_ACTS / PACK_LANES;
@@ -25,14 +27,21 @@ const fn round_up(len: usize) -> usize {
 /// hidden layer reads one (the previous hidden states, the bias input, this step's inputs)
 /// and writes the new hidden states into the other, which the output layer then reads
 /// (new hidden states, bias input; its remaining entries meet zero weights). No state is
-/// copied. 2 · 160 + 32 bytes whatever the topology.
+/// copied. The layered wirings ([`Wiring::Layered`](super::Wiring::Layered), [`Wiring::LayeredBias`](super::Wiring::LayeredBias)) have no
+/// hidden-to-hidden weights: their hidden layer reads a third buffer `[inputs | 1.0 |
+/// padding]` instead, so that its packed rows start at a group boundary and span one or two
+/// groups rather than the hidden states' five. 2 · 160 + 32 + 32 bytes whatever the
+/// topology.
 ///
-/// `repr(C, align(4))`: both buffers start on a word boundary (offsets 0 and 160), so a
-/// [`PackedLayer`] kernel may read them with word loads (Cortex-M4's `LDM` needs that).
+/// `repr(C, align(4))`: all three buffers start on a word boundary (offsets 0, 160 and
+/// 320), so a [`PackedLayer`] kernel may read them with word loads (Cortex-M4's `LDM` needs
+/// that).
 #[derive(Clone, Debug, PartialEq, Eq)]
 #[repr(C, align(4))]
 pub struct NetState {
     acts: [[i16; MAX_ACTS]; 2],
+    /// The layered wirings' hidden-layer input: `[inputs | 1.0 | 0..]`.
+    ins: [i16; MAX_INS],
     /// Which buffer holds the current hidden states (0 or 1).
     current: usize,
     outputs: [i16; MAX_OUTPUTS],
@@ -42,6 +51,7 @@ impl Default for NetState {
     fn default() -> Self {
         NetState {
             acts: [[0; MAX_ACTS]; 2],
+            ins: [0; MAX_INS],
             current: 0,
             outputs: [0; MAX_OUTPUTS],
         }
@@ -88,8 +98,9 @@ impl NetState {
 /// Where a layer's row weights come from: the model file's LE bytes or a packed copy.
 trait Rows {
     /// Calls `each` with the exact sum `Σ w·a` of every row of `layer` in order, over the
-    /// activation buffer `acts` (`[hidden | 1.0 | inputs | ..]` for the hidden layer,
-    /// `[hidden | 1.0 | ..]` for the output layer).
+    /// activation buffer `acts` (for the hidden layer `[hidden | 1.0 | inputs | ..]` with
+    /// the full wiring, `[inputs | 1.0 | ..]` with a layered one; `[hidden | 1.0 | ..]` for
+    /// the output layer).
     fn for_each_sum(&self, layer: Layer, acts: &[i16], each: impl FnMut(i64));
 
     /// One layer of neurons: `out[i] = neuron(sum_i, prev[i], shift)` for its rows in
@@ -105,8 +116,7 @@ trait Rows {
     }
 }
 
-/// Rows as the model file stores them: LE `i16`, hidden `[inputs, hidden, bias]`, output
-/// `[hidden, bias]` (module docs).
+/// Rows as the model file stores them: LE `i16`, in the layouts of [`Wiring`](super::Wiring).
 struct FileRows<'a> {
     topology: Topology,
     hidden: &'a [u8],
@@ -120,6 +130,12 @@ impl Rows for FileRows<'_> {
         let (a_hidden, rest) = acts.split_at(acts.len().min(n_h));
         let (a_bias, a_in) = rest.split_at(rest.len().min(1));
         match layer {
+            Layer::Hidden if !t.wiring.hidden_recurrence() => {
+                // `[inputs, (bias)]` over `[inputs | 1.0 | ..]`.
+                for row in self.hidden.chunks_exact(2 * t.hidden_row_len()) {
+                    each(dot_le(row, acts));
+                }
+            }
             Layer::Hidden => {
                 for row in self.hidden.chunks_exact(2 * t.hidden_row_len()) {
                     let (w_in, rest) = row.split_at(2 * n_in);
@@ -291,13 +307,23 @@ fn step_rows<'s, R: Rows>(
     if let Some(bias) = write.get_mut(n_h) {
         *bias = ACT_ONE;
     }
-    inputs(read.get_mut(n_h + 1..n_h + 1 + n_in).unwrap_or_default());
-    // Hidden neurons read the previous hidden states (`read`), write the new ones.
-    let read = &*read;
+    // Hidden neurons read the previous hidden states and this step's inputs (`read`), or,
+    // layered, this step's inputs only (`ins`); they write the new states into `write`.
+    let hidden_acts: &[i16] = if t.wiring.hidden_recurrence() {
+        inputs(read.get_mut(n_h + 1..n_h + 1 + n_in).unwrap_or_default());
+        &*read
+    } else {
+        let ins = &mut state.ins;
+        inputs(ins.get_mut(..n_in).unwrap_or_default());
+        if let Some(bias) = ins.get_mut(n_in) {
+            *bias = ACT_ONE;
+        }
+        &*ins
+    };
     let (previous, new) = (read.get(..n_h), write.get_mut(..n_h));
     rows.neurons(
         Layer::Hidden,
-        read,
+        hidden_acts,
         hidden_shift,
         previous.unwrap_or_default(),
         new.unwrap_or_default(),
@@ -347,9 +373,9 @@ fn neuron(sum: i64, previous: i16, shift: u8) -> i16 {
 
 /// A validated network shape and shifts for weights in the packed layout, which
 /// [`PackedNet::pack`] writes from a model's [`QuantWeights`]: per hidden row
-/// `[hidden(t-1).., bias, inputs.., 0..]`, per output row `[hidden(t).., bias, 0..]`, each
-/// zero-padded to a multiple of [`PACK_LANES`] (the order of the activation buffers, see
-/// [`NetState`]). Same weights, same exact sums: a packed step equals [`NetworkQ::step`]
+/// `[hidden(t-1).., bias, inputs.., 0..]` (full wiring) or `[inputs.., (bias), 0..]`
+/// (layered), per output row `[hidden(t).., (bias), 0..]`, each zero-padded to a multiple
+/// of [`PACK_LANES`] (the order of the activation buffers, see [`NetState`]). Same weights, same exact sums: a packed step equals [`NetworkQ::step`]
 /// bit for bit (tested).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
@@ -395,11 +421,17 @@ impl PackedNet {
             .chunks_exact(topology.hidden_row_len())
             .zip(hidden_out.chunks_exact_mut(hg * PACK_LANES))
         {
-            let (w_in, w_rest) = src.split_at(n_in);
+            // Full: the file's `[inputs, hidden, bias]` in the buffer's order `[hidden, bias,
+            // inputs]`; layered: the file's order is already the buffer's.
+            let (w_in, w_rest) = if topology.wiring.hidden_recurrence() {
+                src.split_at(n_in)
+            } else {
+                (&[][..], src)
+            };
             for (d, s) in dst.iter_mut().zip(w_rest.iter().chain(w_in)) {
                 *d = word(s);
             }
-            debug_assert_eq!(w_rest.len(), n_h + 1);
+            debug_assert!(!topology.wiring.hidden_recurrence() || w_rest.len() == n_h + 1);
         }
         let (output_in, _) = net.output_weights.as_chunks::<2>();
         for (src, dst) in output_in

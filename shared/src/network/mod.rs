@@ -95,6 +95,59 @@ pub const MAX_INPUTS: usize = MAX_CHANNELS + TOUCH_COUNT;
 pub const MAX_HIDDEN: usize = 64;
 pub const MAX_OUTPUTS: usize = JOINT_COUNT;
 
+/// Which connections a network has besides its layers' feed-forward weights (SPEC §2).
+///
+/// Every hidden and output neuron always adds its own previous state with weight 1
+/// (Eq. 4). The wirings differ in what else a neuron sums:
+///
+/// | wiring | hidden row | output row | 8-30-16 |
+/// | --- | --- | --- | --- |
+/// | [`Wiring::Layered`] (the paper's network) | `[inputs..]` | `[hidden(t)..]` | 720 |
+/// | [`Wiring::LayeredBias`] | `[inputs.., bias]` | `[hidden(t).., bias]` | 766 |
+/// | [`Wiring::Full`] | `[inputs.., hidden(t-1).., bias]` | `[hidden(t).., bias]` | 1666 |
+///
+/// `Full` is the project's first reading of the paper: a 30×30 hidden recurrence and
+/// biases that Eq. 4/5 never mention (docs/method.md, "The network").
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub enum Wiring {
+    /// Layered, own state as the only recurrence, no biases: the paper's Eq. 4/5.
+    Layered,
+    /// [`Wiring::Layered`] plus one bias per neuron.
+    LayeredBias,
+    /// Every hidden neuron also sums all hidden states of the previous step; biases.
+    Full,
+}
+
+impl Wiring {
+    /// Every wiring, in model-file variant order.
+    pub const ALL: [Wiring; 3] = [Wiring::Layered, Wiring::LayeredBias, Wiring::Full];
+
+    /// Whether a hidden neuron reads the previous step's hidden states.
+    pub const fn hidden_recurrence(self) -> bool {
+        matches!(self, Wiring::Full)
+    }
+
+    /// Whether every neuron has a bias weight (the last of its row).
+    pub const fn bias(self) -> bool {
+        !matches!(self, Wiring::Layered)
+    }
+
+    /// The name the CLI and reports use.
+    pub const fn name(self) -> &'static str {
+        match self {
+            Wiring::Layered => "layered",
+            Wiring::LayeredBias => "layered-bias",
+            Wiring::Full => "full",
+        }
+    }
+
+    /// The wiring called `name` ([`Wiring::name`]).
+    pub fn from_name(name: &str) -> Option<Wiring> {
+        Wiring::ALL.into_iter().find(|w| w.name() == name)
+    }
+}
+
 /// Network shape. Inputs are the EMG features then the touch sensors.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
@@ -102,14 +155,24 @@ pub struct Topology {
     pub inputs: u8,
     pub hidden: u8,
     pub outputs: u8,
+    pub wiring: Wiring,
 }
 
 impl Topology {
-    /// SPEC §2: 3 EMG + 5 touch inputs, 30 hidden, 16 outputs (1666 parameters).
-    pub const DEFAULT: Topology = Topology {
+    /// SPEC §2, the paper's network: 3 EMG + 5 touch inputs, 30 hidden, 16 outputs,
+    /// layered (720 weights).
+    pub const PAPER: Topology = Topology {
         inputs: 8,
         hidden: 30,
         outputs: 16,
+        wiring: Wiring::Layered,
+    };
+
+    /// 8-30-16 with the full hidden recurrence and biases (1666 parameters): the shape
+    /// the test vectors and the firmware's worst-case budgets use.
+    pub const DEFAULT: Topology = Topology {
+        wiring: Wiring::Full,
+        ..Topology::PAPER
     };
 
     /// The default shape for `channels` EMG channels.
@@ -120,14 +183,24 @@ impl Topology {
         }
     }
 
-    /// Weights per hidden neuron: inputs, previous hidden states, bias.
+    /// Weights per hidden neuron: inputs, then (full wiring) previous hidden states, then
+    /// the bias if the wiring has one.
     pub const fn hidden_row_len(&self) -> usize {
-        self.inputs as usize + self.hidden as usize + 1
+        self.inputs as usize + self.hidden_recurrent_len() + self.wiring.bias() as usize
     }
 
-    /// Weights per output neuron: hidden states of this step, bias.
+    /// Weights per hidden row that read the previous hidden states (0 unless full).
+    pub const fn hidden_recurrent_len(&self) -> usize {
+        if self.wiring.hidden_recurrence() {
+            self.hidden as usize
+        } else {
+            0
+        }
+    }
+
+    /// Weights per output neuron: hidden states of this step, then the bias if any.
     pub const fn output_row_len(&self) -> usize {
-        self.hidden as usize + 1
+        self.hidden as usize + self.wiring.bias() as usize
     }
 
     /// Total parameter count.
@@ -141,10 +214,20 @@ mod topology_tests {
     use super::*;
 
     #[test]
-    fn default_has_spec_parameter_count() {
+    fn parameter_counts_follow_the_wiring() {
         assert_eq!(Topology::DEFAULT.param_count(), 1666);
+        assert_eq!(Topology::PAPER.param_count(), 720);
+        let bias = Topology {
+            wiring: Wiring::LayeredBias,
+            ..Topology::PAPER
+        };
+        assert_eq!(bias.param_count(), 766);
         assert_eq!(Topology::for_channels(3), Topology::DEFAULT);
         assert_eq!(Topology::for_channels(2).inputs, 7);
+        for w in Wiring::ALL {
+            assert_eq!(Wiring::from_name(w.name()), Some(w));
+        }
+        assert_eq!(Wiring::from_name("dense"), None);
     }
 }
 

@@ -4,8 +4,8 @@ use super::error::{NetworkError, check_len};
 use super::{MAX_HIDDEN, MAX_OUTPUTS, Topology};
 
 /// The recurrent controller in f32, with `libm::tanhf`. `weights` use the layout of
-/// [`super::QuantWeights`] (hidden rows `[inputs, previous hidden, bias]`, then output
-/// rows `[hidden, bias]`), as values instead of i16 bytes.
+/// [`super::QuantWeights`] (the hidden rows, then the output rows, as [`super::Wiring`]
+/// lays them out), as values instead of i16 bytes.
 #[derive(Clone, Debug)]
 pub struct NetworkF32<'a> {
     topology: Topology,
@@ -86,7 +86,7 @@ impl<'a> NetworkF32<'a> {
             });
         }
         let previous = self.hidden;
-        let previous = &previous[..n_hidden];
+        let previous = &previous[..t.hidden_recurrent_len()];
         let hidden_rows = self.hidden_weights.chunks_exact(t.hidden_row_len());
         for (state, row) in self.hidden[..n_hidden].iter_mut().zip(hidden_rows) {
             *state = neuron(row, [inputs, previous], *state);
@@ -101,7 +101,7 @@ impl<'a> NetworkF32<'a> {
 }
 
 /// `tanhf(y(t-1) + Σ w·a)`: `row` has one weight per activation of `sources`, then the
-/// bias. Summed in layout order, starting from the own state.
+/// bias if it is one longer. Summed in layout order, starting from the own state.
 fn neuron(row: &[f32], sources: [&[f32]; 2], previous: f32) -> f32 {
     let mut sum = previous;
     let mut weights = row;

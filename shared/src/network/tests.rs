@@ -12,6 +12,7 @@ const MAX_TOPOLOGY: Topology = Topology {
     inputs: MAX_INPUTS as u8,
     hidden: MAX_HIDDEN as u8,
     outputs: MAX_OUTPUTS as u8,
+    wiring: Wiring::Full,
 };
 
 fn random_weights(rng: &mut ChaCha8Rng, topology: &Topology, sigma: f32) -> Vec<f32> {
@@ -201,6 +202,7 @@ fn two_steps_match_a_hand_computed_example() {
         inputs: 2,
         hidden: 2,
         outputs: 1,
+        wiring: Wiring::Full,
     };
     #[rustfmt::skip]
     let weights = [
@@ -252,6 +254,68 @@ fn two_steps_match_a_hand_computed_example() {
 
     net.reset();
     assert_eq!(net.state(), (&[0i16; 2][..], &[0i16][..]));
+}
+
+/// Two steps of a 2-2-1 layered network, without and with biases, written out from Eq. 4
+/// by hand: a hidden neuron sees this step's inputs and its own previous state only (no
+/// other hidden state), the output this step's hidden states and its own state. The file
+/// layout, the packed layout and the f32 reference all give these values.
+#[test]
+fn layered_steps_match_a_hand_computed_example() {
+    let r = |x: f64| -> f64 {
+        let scaled = libm::tanh(x) * 16384.0;
+        assert!(
+            (scaled - libm::floor(scaled) - 0.5).abs() >= 0.3,
+            "{scaled} is near a tie"
+        );
+        libm::round(scaled) / 16384.0
+    };
+    #[rustfmt::skip]
+    let cases: [(Wiring, &[f32], [f64; 3]); 2] = [
+        // hidden rows: in0, in1; output row: h0, h1.
+        (Wiring::Layered, &[-0.125, -0.75, 0.875, 0.375, 0.75, 0.75], [0.0; 3]),
+        // hidden rows: in0, in1, bias; output row: h0, h1, bias.
+        (Wiring::LayeredBias,
+         &[-0.125, -0.75, -0.6875, 0.875, 0.375, 0.5625, 0.75, 0.75, 0.1875],
+         [-0.6875, 0.5625, 0.1875]),
+    ];
+    for (wiring, weights, [b0, b1, bo]) in cases {
+        let t = Topology {
+            inputs: 2,
+            hidden: 2,
+            outputs: 1,
+            wiring,
+        };
+        assert_eq!(t.param_count(), weights.len());
+        let mut bytes = vec![0u8; 2 * weights.len()];
+        let q = quantize(&t, weights, &mut bytes).unwrap();
+        let mut net = NetworkQ::new(t, q).unwrap();
+        let mut packed_weights = vec![[0i16; PACK_LANES]; PackedNet::groups(t)];
+        let packed = PackedNet::pack(t, q, &mut packed_weights).unwrap();
+        let mut state = NetState::new();
+        let mut reference = NetworkF32::new(t, weights).unwrap();
+
+        let (x1, x2) = ([0.5, 1.0], [-0.25, 0.0]);
+        let h0 = r(-0.125 * x1[0] - 0.75 * x1[1] + b0);
+        let h1 = r(0.875 * x1[0] + 0.375 * x1[1] + b1);
+        let o = r(0.75 * h0 + 0.75 * h1 + bo);
+        let h0_2 = r(h0 - 0.125 * x2[0] - 0.75 * x2[1] + b0);
+        let h1_2 = r(h1 + 0.875 * x2[0] + 0.375 * x2[1] + b1);
+        let o_2 = r(o + 0.75 * h0_2 + 0.75 * h1_2 + bo);
+        for ((inputs, floats), (hidden, output)) in [([8192, ACT_ONE], x1), ([-4096, 0], x2)]
+            .into_iter()
+            .zip([([h0, h1], o), ([h0_2, h1_2], o_2)])
+        {
+            let out = net.step(&inputs).unwrap();
+            assert_eq!(f64::from(out[0]) / 16384.0, output, "{wiring:?}");
+            let expected_hidden = [hidden[0] as f32, hidden[1] as f32];
+            assert_eq!(to_f32(net.state().0), expected_hidden, "{wiring:?}");
+            let got = packed.step(&packed_weights, &mut state, &inputs).unwrap();
+            assert_eq!(f64::from(got[0]) / 16384.0, output, "{wiring:?} packed");
+            let f = reference.step(&floats.map(|x| x as f32)).unwrap();
+            assert!((f64::from(f[0]) - output).abs() < 1e-4, "{wiring:?} f32");
+        }
+    }
 }
 
 /// Builds a network whose every weight is `pattern(i)`.
@@ -580,6 +644,7 @@ fn quantize_rejects_non_finite_huge_and_wrong_lengths() {
         inputs: 1,
         hidden: 1,
         outputs: 1,
+        wiring: Wiring::Full,
     }; // 3 hidden + 2 output weights
     let mut model = [0u8; 10];
     let mut weights = [0.0f32; 5];
@@ -621,11 +686,22 @@ fn quantize_rejects_non_finite_huge_and_wrong_lengths() {
 fn packed_steps_equal_file_steps_bit_for_bit() {
     let mut rng = ChaCha8Rng::seed_from_u64(41);
     let mut shapes = vec![Topology::DEFAULT, MAX_TOPOLOGY, Topology::for_channels(2)];
-    for _ in 0..40 {
+    for wiring in Wiring::ALL {
+        shapes.push(Topology {
+            wiring,
+            ..Topology::PAPER
+        });
+        shapes.push(Topology {
+            wiring,
+            ..MAX_TOPOLOGY
+        });
+    }
+    for _ in 0..60 {
         shapes.push(Topology {
             inputs: rng.random_range(1..=MAX_INPUTS as u8),
             hidden: rng.random_range(1..=MAX_HIDDEN as u8),
             outputs: rng.random_range(1..=MAX_OUTPUTS as u8),
+            wiring: Wiring::ALL[rng.random_range(0..Wiring::ALL.len())],
         });
     }
     for topology in shapes {
