@@ -8,6 +8,7 @@ use anyhow::bail;
 use clap::{Args, ValueEnum};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use myogrip_shared::model::TimeBase;
+use myogrip_shared::network::Wiring;
 
 use crate::cli::emg_args::EmgArgs;
 use crate::cmaes::Variant;
@@ -44,6 +45,10 @@ pub struct TrainArgs {
     /// Hidden neurons (SPEC §2: 30).
     #[arg(long)]
     pub hidden: Option<u8>,
+    /// Network wiring: layered (the paper's: each neuron's own state is its only
+    /// recurrence), layered-bias, or full (a hidden-to-hidden recurrence and biases).
+    #[arg(long, value_parser = parse_wiring)]
+    pub wiring: Option<Wiring>,
     /// Scale of the EMG-input weights in CMA-ES's coordinates (docs/training.md).
     #[arg(long)]
     pub emg_weight_scale: Option<f64>,
@@ -87,6 +92,7 @@ pub const QUICK_POPULATION: usize = 24;
 pub const QUICK_GENERATIONS: u64 = 80;
 pub const QUICK_HIDDEN: u8 = 4;
 pub const QUICK_EMG_WEIGHT_SCALE: f64 = 8.0;
+pub const QUICK_WIRING: Wiring = Wiring::Full;
 
 /// The run's settings from the arguments (paper defaults, then the preset, then flags).
 pub fn settings(args: &TrainArgs) -> anyhow::Result<Settings> {
@@ -109,6 +115,7 @@ pub fn settings(args: &TrainArgs) -> anyhow::Result<Settings> {
         s.generations = QUICK_GENERATIONS;
         s.hidden = QUICK_HIDDEN;
         s.emg_weight_scale = QUICK_EMG_WEIGHT_SCALE;
+        s.wiring = QUICK_WIRING;
     }
     if let Some(p) = args.population {
         s.population = p;
@@ -118,6 +125,9 @@ pub fn settings(args: &TrainArgs) -> anyhow::Result<Settings> {
     }
     if let Some(h) = args.hidden {
         s.hidden = h;
+    }
+    if let Some(w) = args.wiring {
+        s.wiring = w;
     }
     if let Some(k) = args.emg_weight_scale {
         s.emg_weight_scale = k;
@@ -129,6 +139,14 @@ pub fn settings(args: &TrainArgs) -> anyhow::Result<Settings> {
         bail!("--population {}: CMA-ES needs at least 2", s.population);
     }
     Ok(s)
+}
+
+/// `--wiring NAME`.
+pub fn parse_wiring(name: &str) -> Result<Wiring, String> {
+    Wiring::from_name(name).ok_or_else(|| {
+        let names: Vec<_> = Wiring::ALL.iter().map(|w| w.name()).collect();
+        format!("unknown wiring {name:?}; one of {}", names.join(", "))
+    })
 }
 
 pub fn run(args: &TrainArgs) -> anyhow::Result<()> {

@@ -21,7 +21,7 @@ use std::time::Instant;
 
 use anyhow::{Context, bail};
 use myogrip_shared::model::TimeBase;
-use myogrip_shared::network::{MAX_HIDDEN, Topology};
+use myogrip_shared::network::{MAX_HIDDEN, Topology, Wiring};
 use serde::{Deserialize, Serialize};
 
 use crate::cmaes::{CmaConfig, StopCriteria, Variant};
@@ -66,6 +66,10 @@ pub struct Settings {
     pub sigma0: f64,
     /// Hidden neurons (SPEC §2: 30).
     pub hidden: u8,
+    /// The network's wiring (SPEC §2: layered). Checkpoints written before the field
+    /// existed hold full-wiring runs.
+    #[serde(default = "full_wiring")]
+    pub wiring: Wiring,
     /// The scale of the EMG-input weights in CMA-ES's coordinates (1 = the paper's
     /// isotropic start; see [`encoding`]).
     pub emg_weight_scale: f64,
@@ -90,10 +94,15 @@ impl Settings {
             // trainer issue); `--cma full` selects Hansen's full variant.
             variant: Variant::Separable,
             sigma0: PAPER_SIGMA0,
-            hidden: Topology::DEFAULT.hidden,
+            hidden: Topology::PAPER.hidden,
+            wiring: Topology::PAPER.wiring,
             emg_weight_scale: 1.0,
         }
     }
+}
+
+fn full_wiring() -> Wiring {
+    Wiring::Full
 }
 
 /// How a run ended.
@@ -275,6 +284,7 @@ impl Prepared {
         let training = objects.training()?.map(Clone::clone);
         let topology = Topology {
             hidden: settings.hidden,
+            wiring: settings.wiring,
             ..Topology::for_channels(rec.channels)
         };
         if !(1..=MAX_HIDDEN).contains(&usize::from(settings.hidden)) {
