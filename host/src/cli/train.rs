@@ -7,6 +7,7 @@ use std::time::Duration;
 use anyhow::bail;
 use clap::{Args, ValueEnum};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use myogrip_shared::emg::CalibrationStatistic;
 use myogrip_shared::model::TimeBase;
 use myogrip_shared::network::Wiring;
 
@@ -49,6 +50,13 @@ pub struct TrainArgs {
     /// recurrence), layered-bias, or full (a hidden-to-hidden recurrence and biases).
     #[arg(long, value_parser = parse_wiring)]
     pub wiring: Option<Wiring>,
+    /// The statistic of the training dataset's iEMG frames that calibrates `iemgmax`:
+    /// `max` (the loudest frame, Eq. 25 literally) or a percentile such as `p95`.
+    #[arg(long, value_parser = parse_calibration)]
+    pub calibration: Option<CalibrationStatistic>,
+    /// Environment 1 (open/close, no object) with or without the floor under the hand.
+    #[arg(long, value_enum)]
+    pub env1_floor: Option<OnOff>,
     /// Scale of the EMG-input weights in CMA-ES's coordinates (docs/training.md).
     #[arg(long)]
     pub emg_weight_scale: Option<f64>,
@@ -79,6 +87,12 @@ pub enum CmaArg {
     Sep,
     /// Full-covariance CMA-ES with Hansen's defaults.
     Full,
+}
+
+#[derive(Clone, Copy, Debug, ValueEnum)]
+pub enum OnOff {
+    On,
+    Off,
 }
 
 #[derive(Clone, Copy, Debug, ValueEnum)]
@@ -129,6 +143,12 @@ pub fn settings(args: &TrainArgs) -> anyhow::Result<Settings> {
     if let Some(w) = args.wiring {
         s.wiring = w;
     }
+    if let Some(c) = args.calibration {
+        s.calibration = c;
+    }
+    if let Some(f) = args.env1_floor {
+        s.env1_floor = matches!(f, OnOff::On);
+    }
     if let Some(k) = args.emg_weight_scale {
         s.emg_weight_scale = k;
     }
@@ -139,6 +159,25 @@ pub fn settings(args: &TrainArgs) -> anyhow::Result<Settings> {
         bail!("--population {}: CMA-ES needs at least 2", s.population);
     }
     Ok(s)
+}
+
+/// `--calibration max|pN` (N a percentage with at most one decimal, 0.1..=100).
+pub fn parse_calibration(text: &str) -> Result<CalibrationStatistic, String> {
+    if text == "max" {
+        return Ok(CalibrationStatistic::Max);
+    }
+    let bad = || format!("calibration {text:?}: `max` or a percentile `p0.1`..`p100`");
+    let percent: f64 = text
+        .strip_prefix('p')
+        .and_then(|p| p.parse().ok())
+        .ok_or_else(bad)?;
+    let per_mille = (percent * 10.0).round();
+    if (per_mille - percent * 10.0).abs() > 1e-9 || !(1.0..=1000.0).contains(&per_mille) {
+        return Err(bad());
+    }
+    Ok(CalibrationStatistic::Percentile {
+        per_mille: per_mille as u16,
+    })
 }
 
 /// `--wiring NAME`.

@@ -4,7 +4,7 @@ use std::fmt;
 
 use anyhow::{Context, anyhow, bail};
 use myogrip_shared::emg::{
-    Calibrator, FeatureExtractor, FeatureParams, MAX_CHANNELS, TickSchedule,
+    CalibrationStatistic, Calibrator, FeatureExtractor, FeatureParams, MAX_CHANNELS, TickSchedule,
 };
 use myogrip_shared::model::TimeBase;
 
@@ -329,12 +329,14 @@ fn recorded_frames(
     Ok(frames)
 }
 
-/// `base` with `iemgmax` per channel calibrated by `shared`'s [`Calibrator`] over the
-/// samples of `dataset` (both motions, whole windows, in recorded order).
+/// `base` with `iemgmax` per channel calibrated by `shared`'s [`Calibrator`] (computing
+/// `statistic`) over the samples of `dataset` (both motions, whole windows, in recorded
+/// order).
 pub fn calibrate(
     recording: &EmgRecording,
     base: &FeatureParams,
     dataset: Dataset,
+    statistic: CalibrationStatistic,
 ) -> anyhow::Result<FeatureParams> {
     check_compatible(recording, base)?;
     let temg = usize::from(base.temg);
@@ -343,7 +345,7 @@ pub fn calibrate(
         .flat_map(|m| dataset_ranges(recording, temg, dataset, m))
         .collect();
     ranges.sort_by_key(|r| r.start);
-    let mut calibrator = Calibrator::new(base).map_err(|e| anyhow!("{e}"))?;
+    let mut calibrator = Calibrator::with_statistic(base, statistic).map_err(|e| anyhow!("{e}"))?;
     let channels = base.used_channels();
     for range in ranges {
         for sample in &recording.samples[range] {
@@ -390,10 +392,11 @@ pub fn prepare(
     recording: &EmgRecording,
     base: &FeatureParams,
     dataset: Dataset,
+    statistic: CalibrationStatistic,
     time_base: TimeBase,
     period_us: u32,
 ) -> anyhow::Result<PreparedEmg> {
-    let params = calibrate(recording, base, dataset)?;
+    let params = calibrate(recording, base, dataset, statistic)?;
     let build = |d, s| EmgInputs::build(recording, &params, d, s, time_base, period_us);
     Ok(PreparedEmg {
         env1: build(dataset, Sequence::One)?,

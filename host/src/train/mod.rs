@@ -20,6 +20,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
 use anyhow::{Context, bail};
+use myogrip_shared::emg::CalibrationStatistic;
 use myogrip_shared::model::TimeBase;
 use myogrip_shared::network::{MAX_HIDDEN, Topology, Wiring};
 use serde::{Deserialize, Serialize};
@@ -70,6 +71,13 @@ pub struct Settings {
     /// existed hold full-wiring runs.
     #[serde(default = "full_wiring")]
     pub wiring: Wiring,
+    /// The statistic that calibrates `iemgmax` on the training dataset (SPEC §1).
+    #[serde(default = "max_statistic")]
+    pub calibration: CalibrationStatistic,
+    /// Whether environment 1 (no object) has the floor under the hand, where the
+    /// fingertips' touch sensors fire on it.
+    #[serde(default = "with_floor")]
+    pub env1_floor: bool,
     /// The scale of the EMG-input weights in CMA-ES's coordinates (1 = the paper's
     /// isotropic start; see [`encoding`]).
     pub emg_weight_scale: f64,
@@ -96,6 +104,8 @@ impl Settings {
             sigma0: PAPER_SIGMA0,
             hidden: Topology::PAPER.hidden,
             wiring: Topology::PAPER.wiring,
+            calibration: CalibrationStatistic::Max,
+            env1_floor: true,
             emg_weight_scale: 1.0,
         }
     }
@@ -103,6 +113,14 @@ impl Settings {
 
 fn full_wiring() -> Wiring {
     Wiring::Full
+}
+
+fn max_statistic() -> CalibrationStatistic {
+    CalibrationStatistic::Max
+}
+
+fn with_floor() -> bool {
+    true
 }
 
 /// How a run ended.
@@ -277,6 +295,7 @@ impl Prepared {
             &rec,
             &base,
             dataset,
+            settings.calibration,
             settings.time_base,
             control_period_us(),
         )?;
@@ -294,11 +313,16 @@ impl Prepared {
             );
         }
         let encoding = encoding::Encoding::new(topology, rec.channels, settings.emg_weight_scale)?;
+        let cfg = WorldConfig::default();
+        let env1 = WorldConfig {
+            floor: settings.env1_floor,
+            ..cfg
+        };
         let pool = FitnessPool::new(
             topology,
             encoding.clone(),
             emg,
-            &WorldConfig::default(),
+            (&cfg, &env1),
             &training,
             threads,
         )?;

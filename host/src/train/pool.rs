@@ -24,9 +24,9 @@ struct Worlds {
 }
 
 impl Worlds {
-    fn new(cfg: &WorldConfig, objects: &[ObjectSpec]) -> Worlds {
+    fn new(cfg: &WorldConfig, env1: &WorldConfig, objects: &[ObjectSpec]) -> Worlds {
         Worlds {
-            env1: HandWorld::new(cfg, None, 0),
+            env1: HandWorld::new(env1, None, 0),
             env2: objects
                 .iter()
                 .map(|o| HandWorld::new(cfg, Some(o), 0))
@@ -56,18 +56,19 @@ pub struct FitnessPool {
 }
 
 impl FitnessPool {
-    /// `threads == 0`: one per core.
+    /// `threads == 0`: one per core. Environment 1 runs in `env1` (it may differ from
+    /// the pickups' `cfg`, e.g. without a floor), environment 2 in `cfg`.
     pub fn new(
         topology: Topology,
         encoding: Encoding,
         emg: PreparedEmg,
-        cfg: &WorldConfig,
+        (cfg, env1): (&WorldConfig, &WorldConfig),
         objects: &[ObjectSpec],
         threads: usize,
     ) -> anyhow::Result<FitnessPool> {
         let workers = ParallelEvaluator::new(threads)?;
         let worlds = (0..=workers.threads())
-            .map(|_| Mutex::new(Worlds::new(cfg, objects)))
+            .map(|_| Mutex::new(Worlds::new(cfg, env1, objects)))
             .collect();
         Ok(FitnessPool {
             topology,

@@ -73,7 +73,7 @@ pub mod schedule;
 #[cfg(test)]
 mod chain_tests;
 
-pub use calibrate::{CalibrationError, Calibrator, IEMGMAX_FLOOR};
+pub use calibrate::{CalibrationError, CalibrationStatistic, Calibrator, IEMGMAX_FLOOR};
 pub use extractor::{FeatureExtractor, FeatureExtractorF32, PerChannel};
 pub use highpass::{
     FILTERED_FRAC_BITS, FILTERED_MAX, HP_COEFF_FRAC_BITS, Highpass, HighpassCoeffsF32, HighpassF32,
