@@ -52,6 +52,15 @@ pub fn encode_model_in(
 
 /// A model with seeded random weights N(0, σ0²).
 pub fn random_model(features: FeatureParams, seed: u64) -> anyhow::Result<Vec<u8>> {
-    let weights = random_weights(Topology::for_channels(features.channels), seed);
-    encode_model(features, &weights)
+    random_model_of(features, Topology::for_channels(features.channels), seed)
+}
+
+/// [`random_model`] of `topology`.
+pub fn random_model_of(
+    features: FeatureParams,
+    topology: Topology,
+    seed: u64,
+) -> anyhow::Result<Vec<u8>> {
+    let weights = random_weights(topology, seed);
+    encode_model_in(features, topology, &weights, TimeBase::Realtime)
 }

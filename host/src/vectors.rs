@@ -4,8 +4,9 @@
 //! firmware under QEMU later). `myogrip vectors` checks them; `--regenerate` rewrites them.
 //!
 //! Files:
-//! - `model.myogrip` — a seeded random model (default topology), its `iemgmax` calibrated on
-//!   `emg.csv` so the Eq. 25 scaling is exercised with values other than 1;
+//! - `model.myogrip` — a seeded random model (8-30-16, full wiring: the largest network), its
+//!   `iemgmax` calibrated on `emg.csv` so the Eq. 25 scaling is exercised with values other
+//!   than 1; `model-layered.myogrip` — the same with the paper's layered wiring;
 //! - `emg.csv` — raw 14-bit samples, one column per channel: rest, grasp (flexor channel 0
 //!   strong), open (extensor channel 1 strong), with DC offset and samples at both rails;
 //! - `features.csv` — every feature frame: index, the 1-based sample it completed on, the
@@ -13,7 +14,8 @@
 //! - `ticks.csv` — every control tick on the shared schedule: the sample it followed, the
 //!   touch mask fed in, the network outputs (Q2.14) and the joint targets (centidegrees);
 //! - `frames.log` — the joint-target frames of every tick, candump log format, stamped
-//!   with the tick's time.
+//!   with the tick's time;
+//! - `ticks-layered.csv`, `frames-layered.log` — the same for `model-layered.myogrip`.
 use std::fmt::Write as _;
 use std::path::Path;
 
@@ -22,7 +24,7 @@ use myogrip_shared::emg::{Calibrator, FeatureExtractor, FeatureParams, TickSched
 use myogrip_shared::fixed::ACT_ONE;
 use myogrip_shared::joints::{JOINT_COUNT, TOUCH_COUNT};
 use myogrip_shared::model::Model;
-use myogrip_shared::network::{NetworkQ, targets_centideg};
+use myogrip_shared::network::{NetworkQ, Topology, Wiring, targets_centideg};
 use myogrip_shared::protocol::{JointAngles, Message, encode_raw};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -106,8 +108,33 @@ pub fn generate() -> anyhow::Result<Vec<VectorFile>> {
         .finish()
         .map_err(|e| anyhow!("calibration: {e:?}"))?;
     let model_bytes = models::random_model(features, SEED)?;
-    let model = Model::decode(&model_bytes).map_err(|e| anyhow!("decoding: {e}"))?;
+    let layered = Topology {
+        wiring: Wiring::Layered,
+        ..Topology::for_channels(CHANNELS)
+    };
+    let layered_bytes = models::random_model_of(features, layered, SEED)?;
+    let (emg_csv, features_csv, ticks_csv, frames_log) = replay(&emg, &model_bytes)?;
+    let (_, _, ticks_layered, frames_layered) = replay(&emg, &layered_bytes)?;
+    let file = |name, bytes| VectorFile { name, bytes };
+    Ok(vec![
+        file("model.myogrip", model_bytes),
+        file("emg.csv", emg_csv.into_bytes()),
+        file("features.csv", features_csv.into_bytes()),
+        file("ticks.csv", ticks_csv.into_bytes()),
+        file("frames.log", frames_log.into_bytes()),
+        file("model-layered.myogrip", layered_bytes),
+        file("ticks-layered.csv", ticks_layered.into_bytes()),
+        file("frames-layered.log", frames_layered.into_bytes()),
+    ])
+}
 
+/// The chain over `emg` with the model `model_bytes`: the texts of `emg.csv`,
+/// `features.csv`, the ticks and the frames.
+fn replay(
+    emg: &[[i16; CHANNELS as usize]],
+    model_bytes: &[u8],
+) -> anyhow::Result<(String, String, String, String)> {
+    let model = Model::decode(model_bytes).map_err(|e| anyhow!("decoding: {e}"))?;
     let mut extractor = FeatureExtractor::new(&model.features).map_err(|e| anyhow!("{e}"))?;
     let mut schedule = TickSchedule::new(model.features.rate_mhz, model.control_period_us)
         .map_err(|e| anyhow!("schedule: {e:?}"))?;
@@ -163,28 +190,7 @@ pub fn generate() -> anyhow::Result<Vec<VectorFile>> {
             }
         }
     }
-    Ok(vec![
-        VectorFile {
-            name: "model.myogrip",
-            bytes: model_bytes,
-        },
-        VectorFile {
-            name: "emg.csv",
-            bytes: emg_csv.into_bytes(),
-        },
-        VectorFile {
-            name: "features.csv",
-            bytes: features_csv.into_bytes(),
-        },
-        VectorFile {
-            name: "ticks.csv",
-            bytes: ticks_csv.into_bytes(),
-        },
-        VectorFile {
-            name: "frames.log",
-            bytes: frames_log.into_bytes(),
-        },
-    ])
+    Ok((emg_csv, features_csv, ticks_csv, frames_log))
 }
 
 /// Writes every vector file into `dir`.

@@ -25,35 +25,33 @@ fn header_table() {
     #[rustfmt::skip]
     let cases: &[(&[u8], Result<Header, ModelError>)] = &[
         // magic           version     flags       body length (LE)
-        (&[b'M', b'Y', b'O', b'G', 0x01, 0x00, 0x00, 0x00, 0xCB, 0x00, 0x00, 0x00],
-            Ok(Header { version: 1, flags: 0, body_len: 203 })),
-        (&[b'M', b'Y', b'O', b'G', 0x01, 0x00, 0x00, 0x00, 0x84, 0x0D, 0x00, 0x00],
-            Ok(Header { version: 1, flags: 0, body_len: 0x0D84 })),
-        (&[b'M', b'Y', b'O', b'G', 0x01, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00],
-            Ok(Header { version: 1, flags: 0, body_len: 0 })),
         (&[b'M', b'Y', b'O', b'G', 0x02, 0x00, 0x00, 0x00, 0xCB, 0x00, 0x00, 0x00],
             Ok(Header { version: 2, flags: 0, body_len: 203 })),
+        (&[b'M', b'Y', b'O', b'G', 0x02, 0x00, 0x00, 0x00, 0x84, 0x0D, 0x00, 0x00],
+            Ok(Header { version: 2, flags: 0, body_len: 0x0D84 })),
+        (&[b'M', b'Y', b'O', b'G', 0x02, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00],
+            Ok(Header { version: 2, flags: 0, body_len: 0 })),
         (&[b'M', b'Y', b'O', b'G', 0x03, 0x00, 0x00, 0x00, 0xCB, 0x00, 0x00, 0x00],
             Err(ModelError::UnsupportedVersion { found: 3 })),
         (&[b'M', b'Y', b'O', b'G', 0x00, 0x00, 0x00, 0x00, 0xCB, 0x00, 0x00, 0x00],
             Err(ModelError::UnsupportedVersion { found: 0 })),
         (&[b'M', b'Y', b'O', b'G', 0x00, 0x01, 0x00, 0x00, 0xCB, 0x00, 0x00, 0x00],
             Err(ModelError::UnsupportedVersion { found: 0x0100 })),
-        (&[b'M', b'Y', b'O', b'G', 0x01, 0x00, 0x01, 0x00, 0xCB, 0x00, 0x00, 0x00],
+        (&[b'M', b'Y', b'O', b'G', 0x02, 0x00, 0x01, 0x00, 0xCB, 0x00, 0x00, 0x00],
             Err(ModelError::UnsupportedFlags { found: 1 })),
-        (&[b'M', b'Y', b'O', b'G', 0x01, 0x00, 0x00, 0x80, 0xCB, 0x00, 0x00, 0x00],
+        (&[b'M', b'Y', b'O', b'G', 0x02, 0x00, 0x00, 0x80, 0xCB, 0x00, 0x00, 0x00],
             Err(ModelError::UnsupportedFlags { found: 0x8000 })),
-        (&[b'M', b'Y', b'O', b'G', 0x01, 0x00, 0x00, 0x00, 0xFF, 0xFF, 0xFF, 0xFF],
+        (&[b'M', b'Y', b'O', b'G', 0x02, 0x00, 0x00, 0x00, 0xFF, 0xFF, 0xFF, 0xFF],
             Err(ModelError::TooLarge { body_len: u32::MAX, max: MAX_BODY_BYTES as u32 })),
-        (&[b'M', b'Y', b'O', b'H', 0x01, 0x00, 0x00, 0x00, 0xCB, 0x00, 0x00, 0x00],
+        (&[b'M', b'Y', b'O', b'H', 0x02, 0x00, 0x00, 0x00, 0xCB, 0x00, 0x00, 0x00],
             Err(ModelError::BadMagic { found: *b"MYOH" })),
-        (&[b'G', b'O', b'Y', b'M', 0x01, 0x00, 0x00, 0x00, 0xCB, 0x00, 0x00, 0x00],
+        (&[b'G', b'O', b'Y', b'M', 0x02, 0x00, 0x00, 0x00, 0xCB, 0x00, 0x00, 0x00],
             Err(ModelError::BadMagic { found: *b"GOYM" })),
         // Short input: a matching prefix is a truncation, a wrong one a foreign file.
         (&[], Err(ModelError::Truncated { need: 12, have: 0 })),
         (b"MY", Err(ModelError::Truncated { need: 12, have: 2 })),
         (b"MX", Err(ModelError::BadMagic { found: [b'M', b'X', 0, 0] })),
-        (&[b'M', b'Y', b'O', b'G', 0x01, 0x00, 0x00, 0x00, 0xCB, 0x00, 0x00],
+        (&[b'M', b'Y', b'O', b'G', 0x02, 0x00, 0x00, 0x00, 0xCB, 0x00, 0x00],
             Err(ModelError::Truncated { need: 12, have: 11 })),
     ];
     for (bytes, expected) in cases {
@@ -64,13 +62,27 @@ fn header_table() {
         }
     }
     assert_eq!((HEADER_LEN, CRC_LEN), (12, 4));
+    // Version 1 is read only with the `read-v1` feature.
+    let v1 = [
+        b'M', b'Y', b'O', b'G', 0x01, 0x00, 0x00, 0x00, 0xCB, 0x00, 0x00, 0x00,
+    ];
+    let expected = if cfg!(feature = "read-v1") {
+        Ok(Header {
+            version: 1,
+            flags: 0,
+            body_len: 203,
+        })
+    } else {
+        Err(ModelError::UnsupportedVersion { found: 1 })
+    };
+    assert_eq!(Header::parse(&v1), expected);
 }
 
 #[test]
 fn body_length_limit_is_inclusive() {
     let at = (MAX_BODY_BYTES as u32).to_le_bytes();
     let over = (MAX_BODY_BYTES as u32 + 1).to_le_bytes();
-    let mut bytes = *b"MYOG\x01\x00\x00\x00\x00\x00\x00\x00";
+    let mut bytes = *b"MYOG\x02\x00\x00\x00\x00\x00\x00\x00";
     bytes[8..].copy_from_slice(&at);
     assert_eq!(
         Header::parse(&bytes).map(|h| h.body_len),
@@ -248,35 +260,51 @@ fn tiny_model_encodes_to_the_pinned_bytes() {
 
 #[test]
 fn pinned_bytes_decode_to_the_tiny_model_without_copying() {
-    for (file, version, body_len) in [(&TINY_FILE[..], 2, 204), (&TINY_FILE_V1[..], 1, 203)] {
-        let (header, model) = Model::decode_with_header(file).unwrap();
-        assert_eq!(
-            header,
-            Header {
-                version,
-                flags: 0,
-                body_len
-            }
-        );
-        assert_eq!(model, tiny_model(), "version {version}");
-        // Zero copy: the weights are the file's own 80 bytes just before the CRC.
-        let weights_at = file.len() - CRC_LEN - 80;
-        assert!(core::ptr::eq(
-            model.weights.as_ptr(),
-            file[weights_at..].as_ptr()
-        ));
-    }
+    let (header, model) = Model::decode_with_header(&TINY_FILE).unwrap();
+    assert_eq!(
+        header,
+        Header {
+            version: 2,
+            flags: 0,
+            body_len: 204
+        }
+    );
+    assert_eq!(model, tiny_model());
+    // Zero copy: the weights are the file's own 80 bytes just before the CRC.
+    let weights_at = TINY_FILE.len() - CRC_LEN - 80;
+    assert!(core::ptr::eq(
+        model.weights.as_ptr(),
+        TINY_FILE[weights_at..].as_ptr()
+    ));
 }
 
-/// A version-1 file is a full-wiring network: it re-encodes as version 2 with the wiring
-/// byte, and decodes to the same model again.
+/// With `read-v1`, a version-1 file is a full-wiring network: it decodes (zero copy) to the
+/// tiny model and re-encodes as version 2 with the wiring byte.
+#[cfg(feature = "read-v1")]
 #[test]
-fn version_1_files_upgrade_to_version_2_on_encode() {
-    let model = Model::decode(&TINY_FILE_V1).unwrap();
+fn version_1_files_read_as_full_wiring_and_upgrade_on_encode() {
+    let (header, model) = Model::decode_with_header(&TINY_FILE_V1).unwrap();
+    assert_eq!((header.version, header.body_len), (1, 203));
+    assert_eq!(model, tiny_model());
     assert_eq!(model.topology.wiring, Wiring::Full);
+    let weights_at = TINY_FILE_V1.len() - CRC_LEN - 80;
+    assert!(core::ptr::eq(
+        model.weights.as_ptr(),
+        TINY_FILE_V1[weights_at..].as_ptr()
+    ));
     let mut buf = [0u8; 512];
     let n = model.encode(&mut buf).unwrap();
     assert_eq!(&buf[..n], &TINY_FILE[..]);
+}
+
+/// Without `read-v1` (the firmware), a version-1 file is refused by its version.
+#[cfg(not(feature = "read-v1"))]
+#[test]
+fn version_1_files_are_refused_by_their_version() {
+    assert_eq!(
+        Model::decode(&TINY_FILE_V1),
+        Err(ModelError::UnsupportedVersion { found: 1 })
+    );
 }
 
 /// The wiring byte is the `Wiring` variant index; an unknown index is a body error, and a

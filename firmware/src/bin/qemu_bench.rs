@@ -6,8 +6,9 @@
 //! Kinds: 0 a sample (feature chain only), 1 a sample that completes a TEMG window,
 //! 2 a sample with a control tick (features + network + targets + frame packing + queue),
 //! then the parts alone: 3 `FeatureExtractor::push` (7 when it completes a window),
-//! 4 `PackedNet::step_with` the controller's `DspLayer` kernel (its network step), 5 Eq. 19
-//! targets and packing the four joint-target frames. The
+//! 4 `PackedNet::step_with` the controller's `DspLayer` kernel (its network step), 8 the same
+//! for the layered wiring (`model-layered.myogrip`), 5 Eq. 19 targets and packing the four
+//! joint-target frames. The
 //! host subtracts the markers' own cost, measured by kind 6 (an empty measurement).
 #![no_std]
 #![no_main]
@@ -25,6 +26,7 @@ use myogrip_shared::network::{NetState, PACK_LANES, PackedNet, Topology, targets
 use myogrip_shared::protocol::{JointAngles, Message, RawFrame, encode_raw};
 
 const MODEL: &[u8] = include_bytes!("../../../shared/vectors/model.myogrip");
+const MODEL_LAYERED: &[u8] = include_bytes!("../../../shared/vectors/model-layered.myogrip");
 /// Samples run before measuring, so filters, windows and the hand are in steady state.
 const WARM_UP: u32 = 100;
 /// Samples measured: about 15 ticks.
@@ -128,6 +130,23 @@ fn main() -> ! {
             },
         );
         kinds.push(if ok { 4 } else { 255 }).ok();
+    }
+    // The layered wiring's step, packed into the same buffer.
+    let Ok(layered) = Model::decode(MODEL_LAYERED) else {
+        qemu::exit(1)
+    };
+    let Ok(layered_net) = PackedNet::pack(layered.topology, layered.quant_weights(), &mut packed.0)
+    else {
+        qemu::exit(1)
+    };
+    let mut layered_state = NetState::new();
+    for _ in 0..PART_RUNS {
+        let ok = measured(|| {
+            layered_net
+                .step_with(&DspLayer, &packed.0, &mut layered_state, &inputs)
+                .is_ok()
+        });
+        kinds.push(if ok { 8 } else { 255 }).ok();
     }
     let mut frames = [RawFrame::default(); 4];
     for _ in 0..PART_RUNS {

@@ -158,11 +158,20 @@ fn trailing_byte_is_refused() -> Outcome {
 
 fn header_fields_are_checked() -> Outcome {
     let (mut buf, n) = copy();
-    buf[4] = 2; // version 2
+    buf[4] = 3; // version 3: newer than this reader
     fix_crc(&mut buf[..n]);
     ensure_eq!(
         Model::decode(&buf[..n]).err(),
-        Some(ModelError::UnsupportedVersion { found: 2 })
+        Some(ModelError::UnsupportedVersion { found: 3 })
+    );
+    // The firmware reads version 2 only (shared's `read-v1` is off: the flash budget); the
+    // host re-encodes a version-1 file when it flashes it.
+    let (mut buf, n) = copy();
+    buf[4] = 1;
+    fix_crc(&mut buf[..n]);
+    ensure_eq!(
+        Model::decode(&buf[..n]).err(),
+        Some(ModelError::UnsupportedVersion { found: 1 })
     );
     let (mut buf, n) = copy();
     buf[6] = 1; // a reserved flag

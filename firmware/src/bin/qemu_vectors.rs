@@ -29,6 +29,28 @@ const EMG: &str = include_str!("../../../shared/vectors/emg.csv");
 const FEATURES: &str = include_str!("../../../shared/vectors/features.csv");
 const TICKS: &str = include_str!("../../../shared/vectors/ticks.csv");
 const FRAMES: &str = include_str!("../../../shared/vectors/frames.log");
+const MODEL_LAYERED: &[u8] = include_bytes!("../../../shared/vectors/model-layered.myogrip");
+const TICKS_LAYERED: &str = include_str!("../../../shared/vectors/ticks-layered.csv");
+const FRAMES_LAYERED: &str = include_str!("../../../shared/vectors/frames-layered.log");
+
+/// One network's vectors: its model, ticks and frames (the EMG and features are shared).
+#[derive(Clone, Copy)]
+struct Vectors {
+    model: &'static [u8],
+    ticks: &'static str,
+    frames: &'static str,
+}
+
+const FULL: Vectors = Vectors {
+    model: MODEL,
+    ticks: TICKS,
+    frames: FRAMES,
+};
+const LAYERED: Vectors = Vectors {
+    model: MODEL_LAYERED,
+    ticks: TICKS_LAYERED,
+    frames: FRAMES_LAYERED,
+};
 
 /// Channels of the vectors (emg.csv has three columns).
 const CHANNELS: usize = 3;
@@ -54,15 +76,27 @@ fn main() -> ! {
             },
             Test {
                 name: "ticks_match_ticks_csv",
-                run: ticks_match_ticks_csv,
+                run: || ticks_match(FULL),
             },
             Test {
                 name: "frames_match_frames_log",
-                run: frames_match_frames_log,
+                run: || frames_match(FULL),
             },
             Test {
                 name: "controller_replays_ticks_and_frames",
-                run: controller_replays_ticks_and_frames,
+                run: || controller_replays(FULL),
+            },
+            Test {
+                name: "layered_ticks_match_ticks_layered_csv",
+                run: || ticks_match(LAYERED),
+            },
+            Test {
+                name: "layered_frames_match_frames_layered_log",
+                run: || frames_match(LAYERED),
+            },
+            Test {
+                name: "controller_replays_layered_ticks_and_frames",
+                run: || controller_replays(LAYERED),
             },
             Test {
                 name: "dsp_layer_equals_portable_layer",
@@ -139,17 +173,17 @@ struct Tick {
     period_us: u32,
 }
 
-/// Runs the chain over emg.csv, calling `check` on every tick; touch masks come from
-/// ticks.csv (they are inputs, not results).
-fn run_chain(mut check: impl FnMut(&Tick) -> Outcome) -> Result<u64, harness::Failure> {
-    let model = ensure_ok!(Model::decode(MODEL));
+/// Runs the chain over emg.csv with `v`'s model, calling `check` on every tick; touch masks
+/// come from `v`'s ticks (they are inputs, not results).
+fn run_chain(v: Vectors, mut check: impl FnMut(&Tick) -> Outcome) -> Result<u64, harness::Failure> {
+    let model = ensure_ok!(Model::decode(v.model));
     let mut extractor = ensure_ok!(FeatureExtractor::new(&model.features));
     let mut schedule = ensure_ok!(TickSchedule::new(
         model.features.rate_mhz,
         model.control_period_us
     ));
     let mut network = ensure_ok!(NetworkQ::new(model.topology, model.quant_weights()));
-    let mut touches = Rows::new(TICKS);
+    let mut touches = Rows::new(v.ticks);
     let mut samples = Rows::new(EMG);
     let mut sample_no = 0u64;
     while let Some(sample) = samples.next_row::<CHANNELS>() {
@@ -181,9 +215,9 @@ fn run_chain(mut check: impl FnMut(&Tick) -> Outcome) -> Result<u64, harness::Fa
     Ok(schedule.ticks())
 }
 
-fn ticks_match_ticks_csv() -> Outcome {
-    let mut expected = Rows::new(TICKS);
-    let ticks = run_chain(|tick| {
+fn ticks_match(v: Vectors) -> Outcome {
+    let mut expected = Rows::new(v.ticks);
+    let ticks = run_chain(v, |tick| {
         let row: [i64; TICK_FIELDS] = ensure_ok!(ensure_ok!(expected.next_row()));
         let line = expected.line();
         ensure_eq!(
@@ -207,10 +241,10 @@ fn ticks_match_ticks_csv() -> Outcome {
     Ok(())
 }
 
-fn frames_match_frames_log() -> Outcome {
-    let mut lines = FRAMES.lines();
+fn frames_match(v: Vectors) -> Outcome {
+    let mut lines = v.frames.lines();
     let mut count = 0u32;
-    run_chain(|tick| {
+    run_chain(v, |tick| {
         for group in JointAngles::split(&tick.targets) {
             let frame = encode_raw(&Message::JointTargets(group));
             let line = ensure_ok!(lines.next());
@@ -242,17 +276,17 @@ fn to_i16(row: &[i64; CHANNELS]) -> [i16; CHANNELS] {
 /// The controller itself (the board's, with the rate limit off so that targets are the
 /// plain Eq. 19 values) over the vectors, with a scripted hand feeding ticks.csv's touch
 /// masks: it ticks on the same samples and sends the same outputs, targets and frames.
-fn controller_replays_ticks_and_frames() -> Outcome {
+fn controller_replays(v: Vectors) -> Outcome {
     let config = DeviceConfig {
         max_target_rate_cdeg_per_s: u32::MAX,
         ..DEVICE
     };
     let mut dev = boot_with(QemuFlash::new(), config, 0);
-    ensure_eq!(ensure_ok!(dev.provision(MODEL)), ModelSlot::A);
+    ensure_eq!(ensure_ok!(dev.provision(v.model)), ModelSlot::A);
     let mut hand = ScriptedHand::default();
     let mut samples = Rows::new(EMG);
-    let mut ticks = Rows::new(TICKS);
-    let mut frames = FRAMES.lines();
+    let mut ticks = Rows::new(v.ticks);
+    let mut frames = v.frames.lines();
     let mut next: Option<[i64; TICK_FIELDS]> = ticks.next_row().transpose().ok().flatten();
     let (mut n, mut ticked_count, mut frame_count) = (0u64, 0u32, 0u32);
     while let Some(sample) = samples.next_row::<CHANNELS>() {

@@ -11,7 +11,7 @@ use std::time::{Duration, Instant};
 
 use anyhow::{Context, bail};
 use clap::Args;
-use myogrip_shared::model::Model;
+use myogrip_shared::model::{FORMAT_VERSION, MAX_MODEL_BYTES, Model};
 use myogrip_shared::protocol::{
     self, ACK_TIMEOUT_MS, AbortReason, Message, SendOutcome, SendProgress, Sender, TransferAbort,
     image_crc32,
@@ -43,9 +43,23 @@ pub struct FlashArgs {
 }
 
 pub fn run(args: &FlashArgs) -> anyhow::Result<()> {
-    let image =
+    let mut image =
         std::fs::read(&args.model).with_context(|| format!("reading {}", args.model.display()))?;
-    match Model::decode(&image) {
+    match Model::decode_with_header(&image) {
+        Ok((header, model)) if header.version != FORMAT_VERSION => {
+            // Devices read the current format only: send the same model re-encoded.
+            let mut upgraded = vec![0u8; MAX_MODEL_BYTES];
+            let n = model
+                .encode(&mut upgraded)
+                .map_err(|e| anyhow::anyhow!("re-encoding {}: {e}", args.model.display()))?;
+            upgraded.truncate(n);
+            eprintln!(
+                "{}: format version {} re-encoded as version {FORMAT_VERSION} for the device",
+                args.model.display(),
+                header.version
+            );
+            image = upgraded;
+        }
         Ok(_) => {}
         Err(e) if args.force => eprintln!(
             "warning: {} is not a valid model ({e}); sending it anyway (--force)",

@@ -247,8 +247,11 @@ impl Report {
         println!("body length     {} bytes", self.header.body_len);
         println!("crc32           0x{:08x}", self.crc);
         println!(
-            "topology        {} inputs ({channels} EMG + {TOUCH_COUNT} touch), {} hidden, {} outputs",
-            t.inputs, t.hidden, t.outputs
+            "topology        {} inputs ({channels} EMG + {TOUCH_COUNT} touch), {} hidden, {} outputs, {} wiring",
+            t.inputs,
+            t.hidden,
+            t.outputs,
+            t.wiring.name()
         );
         println!("parameters      {}", t.param_count());
         println!(
@@ -328,6 +331,7 @@ impl Report {
                 "inputs": m.topology.inputs,
                 "hidden": m.topology.hidden,
                 "outputs": m.topology.outputs,
+                "wiring": m.topology.wiring.name(),
             },
             "param_count": m.topology.param_count(),
             "features": {

@@ -13,7 +13,7 @@ use myogrip_shared::network::Wiring;
 
 use crate::cli::emg_args::EmgArgs;
 use crate::cmaes::Variant;
-use crate::train::{Ending, LogRow, MODEL_FILE, Progress, Run, SUMMARY_FILE, Settings};
+use crate::train::{Ending, LogRow, MODEL_FILE, Progress, Run, SUMMARY_FILE, Scale, Settings};
 
 #[derive(Args, Debug)]
 pub struct TrainArgs {
@@ -100,20 +100,16 @@ pub enum Preset {
     Quick,
 }
 
-/// The quick preset (docs/training.md says how it was chosen): a smaller network whose
-/// EMG-input weights start 8× wider (4 hidden neurons), λ 24, 80 generations.
-pub const QUICK_POPULATION: usize = 24;
-pub const QUICK_GENERATIONS: u64 = 80;
-pub const QUICK_HIDDEN: u8 = 4;
-pub const QUICK_EMG_WEIGHT_SCALE: f64 = 8.0;
-pub const QUICK_WIRING: Wiring = Wiring::Full;
-
 /// The run's settings from the arguments (paper defaults, then the preset, then flags).
 pub fn settings(args: &TrainArgs) -> anyhow::Result<Settings> {
     let emg = args.emg.source()?;
     // The recording is made (or read) again by the run; this only learns its channels.
     let channels = emg.load()?.channels;
-    let mut s = Settings::paper(emg, channels);
+    let scale = match args.preset {
+        Some(Preset::Quick) => Scale::Quick,
+        None => Scale::Paper,
+    };
+    let mut s = Settings::recipe(scale, emg, channels);
     s.dataset = args.dataset;
     s.time_base = match args.timebase {
         TimeBaseArg::Realtime => TimeBase::Realtime,
@@ -124,13 +120,6 @@ pub fn settings(args: &TrainArgs) -> anyhow::Result<Settings> {
         CmaArg::Sep => Variant::Separable,
         CmaArg::Full => Variant::Full,
     };
-    if let Some(Preset::Quick) = args.preset {
-        s.population = QUICK_POPULATION;
-        s.generations = QUICK_GENERATIONS;
-        s.hidden = QUICK_HIDDEN;
-        s.emg_weight_scale = QUICK_EMG_WEIGHT_SCALE;
-        s.wiring = QUICK_WIRING;
-    }
     if let Some(p) = args.population {
         s.population = p;
     }

@@ -111,6 +111,48 @@ impl Settings {
     }
 }
 
+/// How much training a run gets: the paper's budget or a few minutes on two cores.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
+#[serde(rename_all = "lowercase")]
+pub enum Scale {
+    /// A short run (a few minutes on 2 cores); docs/training.md says how it was chosen.
+    Quick,
+    /// The paper's λ 50 and 250 generations (300 for 2 channels).
+    Paper,
+}
+
+impl Scale {
+    pub const fn name(self) -> &'static str {
+        match self {
+            Scale::Quick => "quick",
+            Scale::Paper => "paper",
+        }
+    }
+}
+
+/// The quick scale's population, generations and network (docs/training.md).
+pub const QUICK_POPULATION: usize = 24;
+pub const QUICK_GENERATIONS: u64 = 80;
+pub const QUICK_HIDDEN: u8 = 4;
+pub const QUICK_EMG_WEIGHT_SCALE: f64 = 8.0;
+pub const QUICK_WIRING: Wiring = Wiring::Full;
+
+impl Settings {
+    /// The recipe at `scale` for `emg`: what `myogrip train` and `myogrip reproduce` run
+    /// without tuning flags.
+    pub fn recipe(scale: Scale, emg: EmgSource, channels: u8) -> Settings {
+        let mut s = Settings::paper(emg, channels);
+        if scale == Scale::Quick {
+            s.population = QUICK_POPULATION;
+            s.generations = QUICK_GENERATIONS;
+            s.hidden = QUICK_HIDDEN;
+            s.emg_weight_scale = QUICK_EMG_WEIGHT_SCALE;
+            s.wiring = QUICK_WIRING;
+        }
+        s
+    }
+}
+
 fn full_wiring() -> Wiring {
     Wiring::Full
 }

@@ -1,9 +1,8 @@
 //! Encoding, decoding and validation of [`Model`].
 
 use super::{
-    BodyError, CRC, CRC_LEN, EncodeError, FORMAT_VERSION_V1, Field, HEADER_LEN, Header,
-    MAX_BODY_BYTES, MAX_CONTROL_PERIOD_US, MIN_CONTROL_PERIOD_US, Model, ModelError, ModelV1,
-    ShapeError,
+    BodyError, CRC, CRC_LEN, EncodeError, Field, HEADER_LEN, Header, MAX_BODY_BYTES,
+    MAX_CONTROL_PERIOD_US, MIN_CONTROL_PERIOD_US, Model, ModelError, ShapeError,
 };
 use crate::joints::{JOINT_COUNT, TOUCH_COUNT};
 use crate::network::NetworkQ;
@@ -169,11 +168,14 @@ impl<'a> Model<'a> {
             return Err(ModelError::CrcMismatch { stored, computed });
         }
         let body = covered.get(HEADER_LEN..).unwrap_or_default();
-        let model = if header.version == FORMAT_VERSION_V1 {
-            Model::from(parse_body::<ModelV1<'a>>(body)?)
+        #[cfg(feature = "read-v1")]
+        let model = if header.version == super::FORMAT_VERSION_V1 {
+            Model::from(parse_body::<super::ModelV1<'a>>(body)?)
         } else {
             parse_body::<Model<'a>>(body)?
         };
+        #[cfg(not(feature = "read-v1"))]
+        let model = parse_body::<Model<'a>>(body)?;
         model.validate()?;
         Ok((header, model))
     }

@@ -58,7 +58,9 @@ impl Header {
             });
         };
         let version = u16::from_le_bytes([fixed[4], fixed[5]]);
-        if version != FORMAT_VERSION && version != FORMAT_VERSION_V1 {
+        let readable = version == FORMAT_VERSION
+            || (cfg!(feature = "read-v1") && version == FORMAT_VERSION_V1);
+        if !readable {
             return Err(ModelError::UnsupportedVersion { found: version });
         }
         let flags = u16::from_le_bytes([fixed[6], fixed[7]]);

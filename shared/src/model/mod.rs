@@ -39,9 +39,10 @@
 //! # Versions
 //!
 //! - 2 (written): the topology names its [`Wiring`].
-//! - 1 (read): the same body without the wiring byte; its networks are all
-//!   [`Wiring::Full`], and it decodes as such (re-encoding writes version 2). Any other
-//!   version is refused as [`ModelError::UnsupportedVersion`].
+//! - 1 (read with the `read-v1` feature, which the host tools enable): the same body
+//!   without the wiring byte; its networks are all [`Wiring::Full`], and it decodes as such
+//!   (re-encoding writes version 2). Without the feature (the firmware) and for any other
+//!   version the file is refused as [`ModelError::UnsupportedVersion`].
 
 mod codec;
 mod error;
@@ -144,6 +145,7 @@ pub struct Model<'a> {
 }
 
 /// The version-1 body: [`Model`] without the topology's wiring byte.
+#[cfg(feature = "read-v1")]
 #[derive(serde::Serialize, serde::Deserialize)]
 pub(crate) struct ModelV1<'a> {
     topology: TopologyV1,
@@ -156,6 +158,7 @@ pub(crate) struct ModelV1<'a> {
     weights: &'a [u8],
 }
 
+#[cfg(feature = "read-v1")]
 #[derive(serde::Serialize, serde::Deserialize)]
 struct TopologyV1 {
     inputs: u8,
@@ -163,6 +166,7 @@ struct TopologyV1 {
     outputs: u8,
 }
 
+#[cfg(feature = "read-v1")]
 impl<'a> From<ModelV1<'a>> for Model<'a> {
     fn from(v1: ModelV1<'a>) -> Model<'a> {
         let TopologyV1 {

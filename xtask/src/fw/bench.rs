@@ -35,7 +35,8 @@ const TICK: u8 = 2;
 const PARTS: &[(u8, &str)] = &[
     (3, "FeatureExtractor::push, 3 channels"),
     (7, "FeatureExtractor::push completing a window"),
-    (4, "PackedNet::step_with(DspLayer), default topology"),
+    (4, "PackedNet::step_with(DspLayer), 8-30-16 full wiring"),
+    (8, "PackedNet::step_with(DspLayer), 8-30-16 layered wiring"),
     (5, "Eq. 19 targets + 4 joint-target frames"),
 ];
 const EMPTY: u8 = 6;
