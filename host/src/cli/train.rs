@@ -57,6 +57,9 @@ pub struct TrainArgs {
     /// Environment 1 (open/close, no object) with or without the floor under the hand.
     #[arg(long, value_enum)]
     pub env1_floor: Option<OnOff>,
+    /// Let the CMA-ES mean compete with the final population for the agent.
+    #[arg(long)]
+    pub mean_candidate: bool,
     /// Scale of the EMG-input weights in CMA-ES's coordinates (docs/training.md).
     #[arg(long)]
     pub emg_weight_scale: Option<f64>,
@@ -134,6 +137,9 @@ pub fn settings(args: &TrainArgs) -> anyhow::Result<Settings> {
     }
     if let Some(c) = args.calibration {
         s.calibration = c;
+    }
+    if args.mean_candidate {
+        s.mean_candidate = true;
     }
     if let Some(f) = args.env1_floor {
         s.env1_floor = matches!(f, OnOff::On);

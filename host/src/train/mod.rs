@@ -67,17 +67,16 @@ pub struct Settings {
     pub sigma0: f64,
     /// Hidden neurons (SPEC §2: 30).
     pub hidden: u8,
-    /// The network's wiring (SPEC §2: layered). Checkpoints written before the field
-    /// existed hold full-wiring runs.
-    #[serde(default = "full_wiring")]
+    /// The network's wiring (SPEC §2: layered).
     pub wiring: Wiring,
     /// The statistic that calibrates `iemgmax` on the training dataset (SPEC §1).
-    #[serde(default = "max_statistic")]
     pub calibration: CalibrationStatistic,
     /// Whether environment 1 (no object) has the floor under the hand, where the
     /// fingertips' touch sensors fire on it.
-    #[serde(default = "with_floor")]
     pub env1_floor: bool,
+    /// Whether the CMA-ES mean competes with the final population for the agent (on the
+    /// held-out sequence 2, like every candidate); the paper picks from the population.
+    pub mean_candidate: bool,
     /// The scale of the EMG-input weights in CMA-ES's coordinates (1 = the paper's
     /// isotropic start; see [`encoding`]).
     pub emg_weight_scale: f64,
@@ -106,6 +105,7 @@ impl Settings {
             wiring: Topology::PAPER.wiring,
             calibration: CalibrationStatistic::Max,
             env1_floor: true,
+            mean_candidate: false,
             emg_weight_scale: 1.0,
         }
     }
@@ -153,17 +153,7 @@ impl Settings {
     }
 }
 
-fn full_wiring() -> Wiring {
-    Wiring::Full
-}
 
-fn max_statistic() -> CalibrationStatistic {
-    CalibrationStatistic::Max
-}
-
-fn with_floor() -> bool {
-    true
-}
 
 /// How a run ended.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -297,7 +287,12 @@ impl Run {
         if state.last_population.is_empty() {
             bail!("the run has no generation to choose an agent from");
         }
-        let heldout = prepared.pool.heldout(&state.last_population)?;
+        // Candidates: the final population, then (if asked) the CMA-ES mean as index λ.
+        let mut candidates = state.last_population.clone();
+        if state.settings.mean_candidate {
+            candidates.push(state.cma()?.mean().to_vec());
+        }
+        let heldout = prepared.pool.heldout(&candidates)?;
         // First best wins ties: deterministic.
         let (index, &heldout_fitness) = heldout
             .iter()
@@ -307,7 +302,7 @@ impl Run {
                 _ => Some((i, f)),
             })
             .context("empty population")?;
-        let weights = weights_f32(&prepared.encoding.decode(&state.last_population[index]));
+        let weights = weights_f32(&prepared.encoding.decode(&candidates[index]));
         let params = prepared.pool.emg().params;
         let topology = prepared.pool.topology();
         let bytes = encode_model_in(params, topology, &weights, state.settings.time_base)?;

@@ -10,7 +10,7 @@ use super::{LogRow, Settings, cma_config, write_atomic};
 use crate::cmaes::{Cma, CmaCheckpoint};
 
 /// Bumped whenever the layout changes; an older checkpoint is refused by name.
-pub const TRAIN_STATE_VERSION: u32 = 1;
+pub const TRAIN_STATE_VERSION: u32 = 2;
 const MAGIC: &[u8; 8] = b"MYOGTRN\0";
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -57,15 +57,19 @@ impl TrainState {
         let Some(body) = bytes.strip_prefix(MAGIC) else {
             bail!("{}: not a myogrip training checkpoint", path.display());
         };
-        let state: TrainState = postcard::from_bytes(body)
-            .with_context(|| format!("{}: corrupt or from another version", path.display()))?;
-        if state.version != TRAIN_STATE_VERSION {
+        // The version is the first field: read it alone, so that an older layout is named
+        // rather than misparsed.
+        let (version, _) = postcard::take_from_bytes::<u32>(body)
+            .with_context(|| format!("{}: corrupt checkpoint", path.display()))?;
+        if version != TRAIN_STATE_VERSION {
             bail!(
-                "{}: checkpoint version {}, this myogrip reads {TRAIN_STATE_VERSION}",
+                "{}: checkpoint version {version}, this myogrip reads {TRAIN_STATE_VERSION} \
+                 (version 1 predates the wiring, calibration and environment-1 settings)",
                 path.display(),
-                state.version
             );
         }
+        let state: TrainState = postcard::from_bytes(body)
+            .with_context(|| format!("{}: corrupt checkpoint", path.display()))?;
         Ok(state)
     }
 }
