@@ -1,7 +1,7 @@
 //! Building model files on the host (the format itself is `myogrip_shared::model`).
 use anyhow::anyhow;
 use myogrip_shared::emg::FeatureParams;
-use myogrip_shared::model::{MAX_MODEL_BYTES, Model, TimeBase};
+use myogrip_shared::model::{FORMAT_VERSION, MAX_MODEL_BYTES, Model, TimeBase};
 use myogrip_shared::network::{Topology, quantize};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -48,6 +48,21 @@ pub fn encode_model_in(
         .map_err(|e| anyhow!("encoding the model: {e}"))?;
     file.truncate(len);
     Ok(file)
+}
+
+/// `file` in the current format version: the same bytes if it already is, else the model
+/// decoded (an older version the host reads) and encoded again; with the version it had.
+pub fn in_current_format(file: &[u8]) -> anyhow::Result<(u16, Vec<u8>)> {
+    let (header, model) = Model::decode_with_header(file).map_err(|e| anyhow!("{e}"))?;
+    if header.version == FORMAT_VERSION {
+        return Ok((header.version, file.to_vec()));
+    }
+    let mut out = vec![0u8; MAX_MODEL_BYTES];
+    let n = model
+        .encode(&mut out)
+        .map_err(|e| anyhow!("re-encoding: {e}"))?;
+    out.truncate(n);
+    Ok((header.version, out))
 }
 
 /// A model with seeded random weights N(0, σ0²).

@@ -11,13 +11,14 @@ use std::time::{Duration, Instant};
 
 use anyhow::{Context, bail};
 use clap::Args;
-use myogrip_shared::model::{FORMAT_VERSION, MAX_MODEL_BYTES, Model};
+use myogrip_shared::model::FORMAT_VERSION;
 use myogrip_shared::protocol::{
     self, ACK_TIMEOUT_MS, AbortReason, Message, SendOutcome, SendProgress, Sender, TransferAbort,
     image_crc32,
 };
 
 use crate::can_link::{self, CanLink, LinkError};
+use crate::models;
 
 #[derive(Args, Debug)]
 pub struct FlashArgs {
@@ -45,20 +46,15 @@ pub struct FlashArgs {
 pub fn run(args: &FlashArgs) -> anyhow::Result<()> {
     let mut image =
         std::fs::read(&args.model).with_context(|| format!("reading {}", args.model.display()))?;
-    match Model::decode_with_header(&image) {
-        Ok((header, model)) if header.version != FORMAT_VERSION => {
-            // Devices read the current format only: send the same model re-encoded.
-            let mut upgraded = vec![0u8; MAX_MODEL_BYTES];
-            let n = model
-                .encode(&mut upgraded)
-                .map_err(|e| anyhow::anyhow!("re-encoding {}: {e}", args.model.display()))?;
-            upgraded.truncate(n);
+    match models::in_current_format(&image) {
+        // Devices read the current format only: send the same model re-encoded.
+        Ok((version, current)) if version != FORMAT_VERSION => {
             eprintln!(
-                "{}: format version {} re-encoded as version {FORMAT_VERSION} for the device",
+                "{}: format version {version} re-encoded as version {FORMAT_VERSION} for the \
+                 device",
                 args.model.display(),
-                header.version
             );
-            image = upgraded;
+            image = current;
         }
         Ok(_) => {}
         Err(e) if args.force => eprintln!(

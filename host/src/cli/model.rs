@@ -18,6 +18,15 @@ pub enum ModelCommand {
     Init(InitArgs),
     /// Print a model file's header, fields and per-layer weight statistics.
     Inspect(InspectArgs),
+    /// Rewrite a model file of an older format version in the current one (in place,
+    /// atomically); a current file is left as it is.
+    Upgrade(UpgradeArgs),
+}
+
+#[derive(clap::Args, Debug)]
+pub struct UpgradeArgs {
+    /// The model file.
+    pub file: PathBuf,
 }
 
 #[derive(clap::Args, Debug)]
@@ -59,7 +68,26 @@ pub fn run(cmd: &ModelCommand) -> anyhow::Result<()> {
     match cmd {
         ModelCommand::Init(args) => init(args),
         ModelCommand::Inspect(args) => inspect(args),
+        ModelCommand::Upgrade(args) => upgrade(args),
     }
+}
+
+fn upgrade(args: &UpgradeArgs) -> anyhow::Result<()> {
+    let path = &args.file;
+    let bytes = fs::read(path).with_context(|| format!("reading {}", path.display()))?;
+    let (version, current) = crate::models::in_current_format(&bytes)
+        .with_context(|| format!("{} is not a valid model file", path.display()))?;
+    if current == bytes {
+        println!("{}: already format version {version}", path.display());
+        return Ok(());
+    }
+    write_atomically(path, &current, true)?;
+    println!(
+        "{}: format version {version} rewritten as version {}",
+        path.display(),
+        myogrip_shared::model::FORMAT_VERSION
+    );
+    Ok(())
 }
 
 fn init(args: &InitArgs) -> anyhow::Result<()> {
