@@ -60,6 +60,14 @@ pub struct TrainArgs {
     /// Let the CMA-ES mean compete with the final population for the agent.
     #[arg(long)]
     pub mean_candidate: bool,
+    /// Place the objects anew every generation (one placement per generation, shared by
+    /// all its individuals) instead of at the nominal placement.
+    #[arg(long)]
+    pub vary_placement: bool,
+    /// Choose the agent by its held-out fitness summed over this many placements (0 =
+    /// nominal, then jittered; default 1).
+    #[arg(long, value_parser = clap::value_parser!(u32).range(1..=100))]
+    pub selection_placements: Option<u32>,
     /// Scale of the EMG-input weights in CMA-ES's coordinates (docs/training.md).
     #[arg(long)]
     pub emg_weight_scale: Option<f64>,
@@ -140,6 +148,12 @@ pub fn settings(args: &TrainArgs) -> anyhow::Result<Settings> {
     }
     if args.mean_candidate {
         s.mean_candidate = true;
+    }
+    if args.vary_placement {
+        s.vary_placement = true;
+    }
+    if let Some(n) = args.selection_placements {
+        s.selection_placements = n;
     }
     if let Some(f) = args.env1_floor {
         s.env1_floor = matches!(f, OnOff::On);

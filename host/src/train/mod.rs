@@ -77,6 +77,13 @@ pub struct Settings {
     /// Whether the CMA-ES mean competes with the final population for the agent (on the
     /// held-out sequence 2, like every candidate); the paper picks from the population.
     pub mean_candidate: bool,
+    /// Whether each generation's pickups place the objects anew (placement
+    /// [`TRAINING_PLACEMENTS`] + generation, the same for the whole generation), instead
+    /// of at the nominal placement every generation.
+    pub vary_placement: bool,
+    /// Placements (0 = nominal, 1.. jittered) over which the final candidates' held-out
+    /// environment-2 fitness is summed to choose the agent (the paper: one).
+    pub selection_placements: u32,
     /// The scale of the EMG-input weights in CMA-ES's coordinates (1 = the paper's
     /// isotropic start; see [`encoding`]).
     pub emg_weight_scale: f64,
@@ -106,10 +113,16 @@ impl Settings {
             calibration: CalibrationStatistic::Max,
             env1_floor: true,
             mean_candidate: false,
+            vary_placement: false,
+            selection_placements: 1,
             emg_weight_scale: 1.0,
         }
     }
 }
+
+/// The first object placement of [`Settings::vary_placement`]'s training generations: far
+/// from the placements `myogrip eval --positions N` tries (0..N), so those stay held out.
+pub const TRAINING_PLACEMENTS: u32 = 1_000_000;
 
 /// How much training a run gets: the paper's budget or a few minutes on two cores.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
@@ -152,8 +165,6 @@ impl Settings {
         s
     }
 }
-
-
 
 /// How a run ended.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -240,6 +251,12 @@ impl Run {
                 progress.finish();
                 return Ok(Ending::Interrupted);
             }
+            if settings.vary_placement {
+                let g = u32::try_from(cma.generation()).unwrap_or(u32::MAX);
+                prepared
+                    .pool
+                    .place_objects(TRAINING_PLACEMENTS.saturating_add(g));
+            }
             let ask = Instant::now();
             let population = cma.ask().to_vec();
             let ask_s = ask.elapsed().as_secs_f64();
@@ -292,7 +309,13 @@ impl Run {
         if state.settings.mean_candidate {
             candidates.push(state.cma()?.mean().to_vec());
         }
-        let heldout = prepared.pool.heldout(&candidates)?;
+        let mut heldout = vec![0.0; candidates.len()];
+        for placement in 0..state.settings.selection_placements.max(1) {
+            prepared.pool.place_objects(placement);
+            for (sum, f) in heldout.iter_mut().zip(prepared.pool.heldout(&candidates)?) {
+                *sum += f;
+            }
+        }
         // First best wins ties: deterministic.
         let (index, &heldout_fitness) = heldout
             .iter()

@@ -47,6 +47,8 @@ pub struct Scored {
 /// Evaluates individuals of one topology on a fixed thread pool.
 pub struct FitnessPool {
     topology: Topology,
+    cfg: WorldConfig,
+    objects: Vec<ObjectSpec>,
     encoding: Encoding,
     emg: PreparedEmg,
     workers: ParallelEvaluator,
@@ -72,6 +74,8 @@ impl FitnessPool {
             .collect();
         Ok(FitnessPool {
             topology,
+            cfg: *cfg,
+            objects: objects.to_vec(),
             encoding,
             emg,
             workers,
@@ -89,6 +93,20 @@ impl FitnessPool {
 
     pub fn emg(&self) -> &PreparedEmg {
         &self.emg
+    }
+
+    /// Rebuilds every worker's environment-2 worlds with the objects at placement
+    /// `position_index` (0 = nominal, see `sim::objects`): the episodes that follow, of
+    /// any individual on any thread, all see that placement.
+    pub fn place_objects(&self, position_index: u32) {
+        for worlds in &self.worlds {
+            let mut w = worlds.lock().unwrap_or_else(|poison| poison.into_inner());
+            w.env2 = self
+                .objects
+                .iter()
+                .map(|o| HandWorld::new(&self.cfg, Some(o), position_index))
+                .collect();
+        }
     }
 
     /// The training fitness of every individual, in population order.
