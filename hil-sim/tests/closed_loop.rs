@@ -8,6 +8,7 @@ use myogrip_hil_sim::memory_loop;
 use myogrip_host::emg_data::{Dataset, EmgRecording, Participant, calibrate, synthetic};
 use myogrip_host::sim::{HandWorld, WorldConfig, objects};
 use myogrip_host::tasks::{Env, Trace, run_episode};
+use myogrip_shared::emg::CalibrationStatistic;
 use myogrip_shared::model::Model;
 
 /// Steps compared (the first 300 of the 1200: keeps the debug test short; the VM test
@@ -20,7 +21,7 @@ fn recording() -> EmgRecording {
 
 fn model(rec: &EmgRecording, seed: u64) -> Vec<u8> {
     let base = myogrip_host::train::source::base_params(rec);
-    let params = calibrate(rec, &base, Dataset::One).unwrap();
+    let params = calibrate(rec, &base, Dataset::One, CalibrationStatistic::Max).unwrap();
     myogrip_host::models::random_model(params, seed).unwrap()
 }
 

@@ -25,6 +25,8 @@ pub struct ObjectResult {
     pub max_height_m: f32,
     pub positions_tried: u32,
     pub positions_succeeded: u32,
+    /// Positions succeeded by the paper's release rule (no open-hand bound; Table 3).
+    pub positions_succeeded_paper_rule: u32,
 }
 
 /// One episode: the object, its position and what happened.
@@ -108,7 +110,10 @@ pub fn summarise(episodes: &[Pickup]) -> Vec<ObjectResult> {
         .into_iter()
         .map(|name| {
             let mine: Vec<&Pickup> = episodes.iter().filter(|e| e.object == name).collect();
-            let succeeded = mine.iter().filter(|e| e.outcome.success).count() as u32;
+            let count = |rule: fn(&Outcome) -> bool| {
+                mine.iter().filter(|e| rule(&e.outcome)).count() as u32
+            };
+            let succeeded = count(|o| o.success);
             let shown = mine
                 .iter()
                 .find(|e| e.outcome.success)
@@ -125,6 +130,7 @@ pub fn summarise(episodes: &[Pickup]) -> Vec<ObjectResult> {
                 max_height_m: shown.outcome.max_height_m,
                 positions_tried: mine.len() as u32,
                 positions_succeeded: succeeded,
+                positions_succeeded_paper_rule: count(|o| o.success_paper_rule),
             }
         })
         .collect()

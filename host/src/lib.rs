@@ -7,6 +7,7 @@ pub mod emg_data;
 pub mod episode;
 pub mod evaluate;
 pub mod models;
+pub mod reproduce;
 pub mod sim;
 pub mod tasks;
 pub mod train;

@@ -5,7 +5,7 @@ use std::path::{Path, PathBuf};
 
 use myogrip_host::emg_data::files::load_recording;
 use myogrip_host::emg_data::{Dataset, EmgInputs, Motion, MotionBlock, Sequence, Unit, prepare};
-use myogrip_shared::emg::{FeatureParams, tick_sample_index};
+use myogrip_shared::emg::{CalibrationStatistic, FeatureParams, tick_sample_index};
 use myogrip_shared::model::TimeBase;
 
 /// A fresh directory per test under the system temp dir.
@@ -130,7 +130,15 @@ fn short_recordings_are_cycled_with_a_note_in_both_time_bases() {
     let mut base = FeatureParams::paper_default(2);
     base.rate_mhz = 1_000_000;
     // Paper base: dataset 1 holds 100 grasp and 60 open windows; sequence 2 reads 750 and 450.
-    let paper = prepare(&rec, &base, Dataset::One, TimeBase::Paper, 10_000).unwrap();
+    let paper = prepare(
+        &rec,
+        &base,
+        Dataset::One,
+        CalibrationStatistic::Max,
+        TimeBase::Paper,
+        10_000,
+    )
+    .unwrap();
     let notes: Vec<_> = paper
         .env2
         .notes()
@@ -186,6 +194,7 @@ fn a_motion_without_two_whole_windows_is_an_error_naming_the_length() {
         &rec,
         &FeatureParams::paper_default(1),
         Dataset::One,
+        CalibrationStatistic::Max,
         TimeBase::Realtime,
         10_000,
     )

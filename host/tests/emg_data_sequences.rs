@@ -6,7 +6,9 @@ use myogrip_host::emg_data::{
     Dataset, EmgInputs, EmgRecording, Motion, MotionBlock, SEQUENCE_STEPS, Segment, Sequence, Unit,
     calibrate, prepare, segments, step_motions,
 };
-use myogrip_shared::emg::{FeatureExtractor, FeatureParams, MAX_CHANNELS, tick_sample_index};
+use myogrip_shared::emg::{
+    CalibrationStatistic, FeatureExtractor, FeatureParams, MAX_CHANNELS, tick_sample_index,
+};
 use myogrip_shared::model::TimeBase;
 
 const PERIOD_US: u32 = 10_000;
@@ -164,7 +166,13 @@ fn recorded_frame(dataset: Dataset, motion: Motion, i: usize) -> usize {
 
 fn participant_a() -> (EmgRecording, FeatureParams) {
     let rec = synthetic::recording(Participant::A, 1);
-    let params = calibrate(&rec, &FeatureParams::paper_default(3), Dataset::One).unwrap();
+    let params = calibrate(
+        &rec,
+        &FeatureParams::paper_default(3),
+        Dataset::One,
+        CalibrationStatistic::Max,
+    )
+    .unwrap();
     (rec, params)
 }
 
@@ -280,14 +288,22 @@ fn realtime_steps_see_the_extractor_at_the_tick_sample() {
 fn prepare_calibrates_on_the_training_dataset_only() {
     let rec = synthetic::recording(Participant::C, 3);
     let base = FeatureParams::paper_default(3);
-    let prepared = prepare(&rec, &base, Dataset::Two, TimeBase::Paper, PERIOD_US).unwrap();
+    let prepared = prepare(
+        &rec,
+        &base,
+        Dataset::Two,
+        CalibrationStatistic::Max,
+        TimeBase::Paper,
+        PERIOD_US,
+    )
+    .unwrap();
     assert_eq!(
         prepared.params,
-        calibrate(&rec, &base, Dataset::Two).unwrap()
+        calibrate(&rec, &base, Dataset::Two, CalibrationStatistic::Max).unwrap()
     );
     assert_ne!(
         prepared.params,
-        calibrate(&rec, &base, Dataset::One).unwrap()
+        calibrate(&rec, &base, Dataset::One, CalibrationStatistic::Max).unwrap()
     );
     assert_eq!(
         (prepared.env1.dataset(), prepared.env1.sequence()),

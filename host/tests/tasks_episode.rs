@@ -12,7 +12,7 @@ use myogrip_host::tasks::{
     Controller, Env, ResetWorld, TaskError, base_height_m, individual_fitness, run_episode,
     weights_f32,
 };
-use myogrip_shared::emg::FeatureParams;
+use myogrip_shared::emg::{CalibrationStatistic, FeatureParams};
 use myogrip_shared::joints::{JOINT_COUNT, JOINTS, TOUCH_COUNT};
 use myogrip_shared::model::{Model, TimeBase};
 use myogrip_shared::network::{NetworkQ, Topology, targets_centideg};
@@ -83,7 +83,15 @@ impl ResetWorld for MockWorld {
 fn emg(participant: Participant) -> PreparedEmg {
     let rec = synthetic::recording(participant, 11);
     let base = FeatureParams::paper_default(participant.channels());
-    prepare(&rec, &base, Dataset::One, TimeBase::Realtime, 10_000).unwrap()
+    prepare(
+        &rec,
+        &base,
+        Dataset::One,
+        CalibrationStatistic::Max,
+        TimeBase::Realtime,
+        10_000,
+    )
+    .unwrap()
 }
 
 fn controller(channels: u8, seed: u64) -> (Topology, Vec<f64>, Controller) {

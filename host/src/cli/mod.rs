@@ -8,6 +8,7 @@ pub mod eval;
 pub mod features;
 pub mod flash;
 pub mod model;
+pub mod reproduce;
 pub mod sim;
 pub mod train;
 pub mod vectors;
@@ -43,6 +44,9 @@ enum Command {
     Bench(sim::BenchCommand),
     /// Send a model file to the controller over CAN (SocketCAN: vcan0, can0).
     Flash(flash::FlashArgs),
+    /// Regenerate the paper's results (Table 3 with Fig. 4).
+    #[command(subcommand)]
+    Reproduce(reproduce::ReproduceCommand),
 }
 
 pub fn main() -> ExitCode {
@@ -56,6 +60,7 @@ pub fn main() -> ExitCode {
         Command::Train(args) => train::run(&args),
         Command::Eval(args) => eval::run(&args),
         Command::Flash(args) => flash::run(&args),
+        Command::Reproduce(cmd) => reproduce::run(&cmd),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -20,6 +20,11 @@ pub struct Outcome {
     pub released: bool,
     /// `lifted && released`.
     pub success: bool,
+    /// The paper's release rule (§3.3): on the floor and untouched at step 1200, without
+    /// our θsum bound, so Table 3 can be compared on the paper's own terms.
+    pub released_paper_rule: bool,
+    /// `lifted && released_paper_rule`.
+    pub success_paper_rule: bool,
     /// The highest object centre above the floor over the steps (m; 0 without an object).
     pub max_height_m: f32,
     /// The highest rise of the object centre above its height before step 1 (m).
@@ -31,13 +36,16 @@ pub fn held_at(s: &Sensors) -> bool {
     s.object_height_m.is_some() && !s.object_on_floor
 }
 
-/// The release condition at the last step (SPEC §7 Decision): the object rests on the
-/// floor, no fingertip touches it and the hand has opened.
+/// The paper's release condition at the last step: the object rests on the floor and no
+/// fingertip touches it (the hand may still be closed around it).
+pub fn released_paper_rule_at(s: &Sensors) -> bool {
+    s.object_height_m.is_some() && s.object_on_floor && !s.object_touched
+}
+
+/// The release condition at the last step (SPEC §7 Decision): the paper's rule and the
+/// hand has opened.
 pub fn released_at(s: &Sensors) -> bool {
-    s.object_height_m.is_some()
-        && s.object_on_floor
-        && !s.object_touched
-        && theta_sum_deg(s) < RELEASED_MAX_THETA_SUM_DEG
+    released_paper_rule_at(s) && theta_sum_deg(s) < RELEASED_MAX_THETA_SUM_DEG
 }
 
 /// Judges a trace whose record `i` is step `i + 1`. A trace without steps 551–650 is not
@@ -47,7 +55,9 @@ pub fn judge(trace: &Trace) -> Outcome {
     let lifted = HOLD_STEPS
         .clone()
         .all(|s| at(s).is_some_and(|r| held_at(&r.sensors)));
-    let released = at(RELEASE_STEP).is_some_and(|r| released_at(&r.sensors));
+    let last = at(RELEASE_STEP).map(|r| &r.sensors);
+    let released = last.is_some_and(released_at);
+    let released_paper_rule = last.is_some_and(released_paper_rule_at);
     let start = trace.initial.object_height_m.unwrap_or(0.0);
     let heights = trace.steps.iter().filter_map(|r| r.sensors.object_height_m);
     let max_height_m = heights.clone().fold(0.0f32, f32::max);
@@ -56,6 +66,8 @@ pub fn judge(trace: &Trace) -> Outcome {
         lifted,
         released,
         success: lifted && released,
+        released_paper_rule,
+        success_paper_rule: lifted && released_paper_rule,
         max_height_m,
         max_lift_m,
     }
@@ -160,6 +172,48 @@ mod tests {
         let mut trace = good_trace();
         edit(&mut trace, 1199, |s| s.object_touched = true);
         assert!(trace.outcome().success);
+    }
+
+    #[test]
+    fn the_paper_rule_drops_only_the_open_hand_bound() {
+        let s = |on_floor: bool, touched: bool, angle: f32| Sensors {
+            touch: [false; TOUCH_COUNT],
+            rays: [0.0; TOUCH_COUNT],
+            object_height_m: Some(0.03),
+            object_on_floor: on_floor,
+            object_touched: touched,
+            joint_angles_deg: [angle; JOINT_COUNT],
+        };
+        // θsum 16 · 70 = 1120 ≥ 360: the paper's release, not ours.
+        assert!(released_paper_rule_at(&s(true, false, 70.0)));
+        assert!(!released_at(&s(true, false, 70.0)));
+        // Open hand: both.
+        assert!(
+            released_paper_rule_at(&s(true, false, 10.0)) && released_at(&s(true, false, 10.0))
+        );
+        // Off the floor or touched: neither.
+        for bad in [s(false, false, 10.0), s(true, true, 10.0)] {
+            assert!(!released_paper_rule_at(&bad) && !released_at(&bad));
+        }
+        let no_object = Sensors {
+            object_height_m: None,
+            ..s(true, false, 10.0)
+        };
+        assert!(!released_paper_rule_at(&no_object));
+        // In a trace: a closed hand at step 1200 succeeds by the paper's rule only.
+        let mut trace = good_trace();
+        edit(&mut trace, 1200, |s| {
+            s.joint_angles_deg = [70.0; JOINT_COUNT]
+        });
+        let outcome = trace.outcome();
+        assert!(
+            !outcome.success && outcome.success_paper_rule,
+            "{outcome:?}"
+        );
+        assert!(good_trace().outcome().success_paper_rule);
+        // A failed lift fails both.
+        edit(&mut trace, 600, |s| s.object_on_floor = true);
+        assert!(!trace.outcome().success_paper_rule);
     }
 
     #[test]

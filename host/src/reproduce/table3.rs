@@ -1,0 +1,457 @@
+//! `myogrip reproduce table3`: paper Table 3 (every participant × dataset agent picks up
+//! and releases Cuboid0 and Sphere2) with Fig. 4 and its Wilcoxon test.
+//!
+//! Each agent is an ordinary `myogrip train` run in `DIR/agents/<P>-<D>/`, trained with
+//! [`Settings::recipe`], so a rerun skips finished agents and resumes the others from
+//! their checkpoints, and any agent can be inspected with `myogrip eval` alone.
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+use std::sync::atomic::AtomicBool;
+use std::time::Instant;
+
+use anyhow::{Context, anyhow, bail};
+use myogrip_shared::joints::JOINT_COUNT;
+use myogrip_shared::model::Model;
+use serde::Serialize;
+
+use super::training::{Trained, train_agent};
+use super::{figure, report, shell_word, wilcoxon};
+use crate::emg_data::{Dataset, Participant};
+use crate::episode::world::Sensors;
+use crate::evaluate::{Pickup, heldout_inputs, pickups, summarise};
+use crate::sim::{WorldConfig, objects};
+use crate::tasks::Controller;
+use crate::tasks::fitness::theta_sum_deg;
+use crate::train::source::EmgSource;
+use crate::train::{MODEL_FILE, Scale, Settings, write_atomic};
+
+/// Object positions per agent and object (0 nominal, then jittered).
+pub const POSITIONS: u32 = 10;
+/// An agent succeeds on an object with at least this many positions (our rule).
+pub const SUCCESS_MIN_POSITIONS: u32 = 8;
+/// The paired steps of the Wilcoxon test: the hand closed (end of grasp) and at the end.
+pub const WILCOXON_STEPS: (u32, u32) = (750, 1200);
+pub const JSON_FILE: &str = "table3.json";
+pub const MARKDOWN_FILE: &str = "table3.md";
+/// The trainer's messages, per agent directory.
+pub const NOTES_FILE: &str = "notes.txt";
+
+/// What to reproduce and where.
+#[derive(Clone, Debug)]
+pub struct Config {
+    pub scale: Scale,
+    pub out: PathBuf,
+    pub participants: Vec<Participant>,
+    pub datasets: Vec<u8>,
+    pub seed: u64,
+    pub emg_seed: u64,
+    /// 0 = one per core; does not change the result.
+    pub threads: usize,
+    pub overrides: Overrides,
+    /// The invocation, shell-quoted (the report names it).
+    pub command_line: String,
+}
+
+/// Budget overrides of the scale (for smoke tests); `None` = the scale's.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize)]
+pub struct Overrides {
+    pub generations: Option<u64>,
+    pub population: Option<usize>,
+}
+
+/// One agent: a participant and its training dataset.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct AgentId {
+    pub participant: Participant,
+    pub dataset: u8,
+}
+
+impl AgentId {
+    pub fn label(self) -> String {
+        format!("{}-{}", self.participant.letter(), self.dataset)
+    }
+
+    /// Relative to the output directory.
+    pub fn dir(self) -> PathBuf {
+        Path::new("agents").join(self.label())
+    }
+}
+
+impl Config {
+    /// Participants × datasets in the order given, repeats dropped.
+    pub fn agents(&self) -> Vec<AgentId> {
+        let mut agents = Vec::new();
+        for &participant in &self.participants {
+            for &dataset in &self.datasets {
+                let id = AgentId {
+                    participant,
+                    dataset,
+                };
+                if !agents.contains(&id) {
+                    agents.push(id);
+                }
+            }
+        }
+        agents
+    }
+
+    /// The library recipe for `id` at this scale, with the overrides.
+    pub fn settings(&self, id: AgentId) -> Settings {
+        let emg = EmgSource::synthetic(id.participant, self.emg_seed);
+        let mut s = Settings::recipe(self.scale, emg, id.participant.channels());
+        s.dataset = id.dataset;
+        s.seed = self.seed;
+        if let Some(g) = self.overrides.generations {
+            s.generations = g;
+        }
+        if let Some(p) = self.overrides.population {
+            s.population = p;
+        }
+        s
+    }
+
+    /// `myogrip train` and `myogrip eval` commands that build and judge `id` alone.
+    fn agent_commands(&self, id: AgentId) -> [String; 2] {
+        let p = id.participant.letter();
+        let (e, d) = (self.emg_seed, id.dataset);
+        let dir = self.out.join(id.dir());
+        let mut train = format!("myogrip train --participant {p} --emg-seed {e} --dataset {d}");
+        train += &format!(" --seed {}", self.seed);
+        if self.scale == Scale::Quick {
+            train += " --preset quick";
+        }
+        if let Some(g) = self.overrides.generations {
+            train += &format!(" --generations {g}");
+        }
+        if let Some(n) = self.overrides.population {
+            train += &format!(" --population {n}");
+        }
+        train += &format!(" --out {}", shell_word(&dir.display().to_string()));
+        let model = shell_word(&dir.join(MODEL_FILE).display().to_string());
+        let eval = format!(
+            "myogrip eval --model {model} --participant {p} --emg-seed {e} --dataset {d} \
+             --positions {POSITIONS} --json"
+        );
+        [train, eval]
+    }
+}
+
+/// How an invocation ended.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum Ending {
+    /// Every agent trained and evaluated; the files are written.
+    Written,
+    /// Ctrl-C during this agent's training: its checkpoint is on disk.
+    Interrupted { agent: String },
+}
+
+/// `table3.json`.
+#[derive(Clone, Debug, Serialize)]
+pub struct Table3 {
+    pub scale: Scale,
+    pub wall_s: f64,
+    pub settings_overrides: Overrides,
+    /// The invocation, then per agent the equivalent `myogrip train` and `myogrip eval`.
+    pub commands: Vec<String>,
+    pub agents: Vec<AgentResult>,
+    pub wilcoxon: BTreeMap<String, WilcoxonRow>,
+}
+
+#[derive(Clone, Debug, Serialize)]
+pub struct AgentResult {
+    pub participant: String,
+    pub dataset: u8,
+    /// Relative to the output directory.
+    pub model: String,
+    pub objects: Vec<ObjectRow>,
+}
+
+#[derive(Clone, Debug, Serialize)]
+pub struct ObjectRow {
+    pub name: String,
+    pub positions_tried: u32,
+    pub positions_succeeded: u32,
+    pub positions_succeeded_paper_rule: u32,
+    /// At least [`SUCCESS_MIN_POSITIONS`] positions by our rule.
+    pub success: bool,
+    /// Position 0's joint angles, steps 1.. (for Fig. 4; not in the JSON).
+    #[serde(skip)]
+    pub angles: Vec<[f32; JOINT_COUNT]>,
+    /// Position 0's θsum at [`WILCOXON_STEPS`].
+    #[serde(skip)]
+    pub theta_sums: (f64, f64),
+}
+
+#[derive(Clone, Debug, Serialize)]
+pub struct WilcoxonRow {
+    pub n: usize,
+    pub statistic: f64,
+    pub p: f64,
+    pub variant: &'static str,
+    pub theta_sum_750_mean: f64,
+    pub theta_sum_1200_mean: f64,
+}
+
+/// Trains what is missing, evaluates every agent and writes the table, report and figures.
+pub fn run(config: &Config, stop: Arc<AtomicBool>) -> anyhow::Result<Ending> {
+    let wall = Instant::now();
+    if config.participants.is_empty() || config.datasets.is_empty() {
+        bail!("no agents: give at least one participant and one dataset");
+    }
+    if let Some(d) = config.datasets.iter().find(|d| !(1..=2).contains(*d)) {
+        bail!("dataset {d}: the datasets are 1 and 2");
+    }
+    if config.overrides.population.is_some_and(|p| p < 2) {
+        bail!("--population: CMA-ES needs at least 2");
+    }
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(config.threads)
+        .build()?;
+    let agents = config.agents();
+    let mut trained_s = Vec::new();
+    let mut results = Vec::new();
+    for (i, &id) in agents.iter().enumerate() {
+        let started = Instant::now();
+        let Some(how) = train_agent(config, id, &stop)? else {
+            return Ok(Ending::Interrupted { agent: id.label() });
+        };
+        let result = pool.install(|| evaluate(config, id))?;
+        if !matches!(how, Trained::Before) {
+            trained_s.push(started.elapsed().as_secs_f64());
+        }
+        let left = agents[i + 1..]
+            .iter()
+            .filter(|a| !config.out.join(a.dir()).join(MODEL_FILE).exists())
+            .count();
+        let progress = format!("agent {} ({}/{})", id.label(), i + 1, agents.len());
+        eprintln!(
+            "{progress}: {}",
+            progress_line(&how, &result, &trained_s, left)
+        );
+        results.push(result);
+    }
+    let mut table = Table3 {
+        scale: config.scale,
+        wall_s: 0.0,
+        settings_overrides: config.overrides,
+        commands: std::iter::once(config.command_line.clone())
+            .chain(agents.iter().flat_map(|&id| config.agent_commands(id)))
+            .collect(),
+        wilcoxon: wilcoxon_rows(&results),
+        agents: results,
+    };
+    write_figures(&config.out, &table.agents)?;
+    table.wall_s = wall.elapsed().as_secs_f64();
+    let json = serde_json::to_string_pretty(&table)? + "\n";
+    write_atomic(&config.out.join(JSON_FILE), json.as_bytes())?;
+    write_atomic(
+        &config.out.join(MARKDOWN_FILE),
+        report::markdown(&table).as_bytes(),
+    )?;
+    Ok(Ending::Written)
+}
+
+/// The agent's pickups of the training objects on the other dataset's sequence 2.
+fn evaluate(config: &Config, id: AgentId) -> anyhow::Result<AgentResult> {
+    let model_rel = id.dir().join(MODEL_FILE);
+    let path = config.out.join(&model_rel);
+    let bytes = std::fs::read(&path).with_context(|| format!("reading {}", path.display()))?;
+    let model = Model::decode(&bytes)
+        .map_err(|e| anyhow!("{}: not a valid model file: {e}", path.display()))?;
+    let rec = EmgSource::synthetic(id.participant, config.emg_seed).load()?;
+    let inputs = heldout_inputs(&model, &rec, Dataset::from_number(id.dataset)?)?;
+    let set = objects::builtin();
+    let training = set.training()?;
+    let controller = Controller::from_model(&model);
+    let cfg = WorldConfig::default();
+    let episodes = pickups(&controller, &inputs, &cfg, &training, POSITIONS)?;
+    let objects = summarise(&episodes)
+        .into_iter()
+        .map(|r| {
+            let first = episodes
+                .iter()
+                .find(|e| e.object == r.name && e.position == 0)
+                .context("internal: position 0 was tried")?;
+            let theta = |step| sensors_at(first, step).map(theta_sum_deg);
+            Ok(ObjectRow {
+                success: r.positions_succeeded >= SUCCESS_MIN_POSITIONS,
+                positions_tried: r.positions_tried,
+                positions_succeeded: r.positions_succeeded,
+                positions_succeeded_paper_rule: r.positions_succeeded_paper_rule,
+                angles: first
+                    .trace
+                    .steps
+                    .iter()
+                    .map(|s| s.sensors.joint_angles_deg)
+                    .collect(),
+                theta_sums: (theta(WILCOXON_STEPS.0)?, theta(WILCOXON_STEPS.1)?),
+                name: r.name,
+            })
+        })
+        .collect::<anyhow::Result<_>>()?;
+    Ok(AgentResult {
+        participant: id.participant.letter().to_string(),
+        dataset: id.dataset,
+        model: model_rel.to_string_lossy().replace('\\', "/"),
+        objects,
+    })
+}
+
+fn sensors_at(p: &Pickup, step: u32) -> anyhow::Result<&Sensors> {
+    p.trace
+        .steps
+        .iter()
+        .find(|r| r.step == step)
+        .map(|r| &r.sensors)
+        .with_context(|| format!("{}'s episode ends before step {step}", p.object))
+}
+
+/// Per object, across agents: θsum at step 750 against step 1200.
+fn wilcoxon_rows(agents: &[AgentResult]) -> BTreeMap<String, WilcoxonRow> {
+    let mut pairs: BTreeMap<String, (Vec<f64>, Vec<f64>)> = BTreeMap::new();
+    for o in agents.iter().flat_map(|a| &a.objects) {
+        let (x, y) = pairs.entry(o.name.clone()).or_default();
+        x.push(o.theta_sums.0);
+        y.push(o.theta_sums.1);
+    }
+    let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
+    pairs
+        .into_iter()
+        .map(|(name, (x, y))| {
+            let w = wilcoxon::signed_rank(&x, &y);
+            let row = WilcoxonRow {
+                n: w.n,
+                statistic: w.statistic,
+                p: w.p,
+                variant: wilcoxon::VARIANT,
+                theta_sum_750_mean: mean(&x),
+                theta_sum_1200_mean: mean(&y),
+            };
+            (name, row)
+        })
+        .collect()
+}
+
+fn write_figures(out: &Path, agents: &[AgentResult]) -> anyhow::Result<()> {
+    let names: Vec<&str> = agents
+        .first()
+        .map(|a| a.objects.iter().map(|o| o.name.as_str()).collect())
+        .unwrap_or_default();
+    for (k, name) in names.iter().enumerate() {
+        let runs: Vec<&[[f32; JOINT_COUNT]]> = agents
+            .iter()
+            .map(|a| a.objects[k].angles.as_slice())
+            .collect();
+        figure::joint_angles(&out.join(format!("fig4_{name}.png")), name, &runs)?;
+        figure::hold_boxes(&out.join(format!("fig4_hold_{name}.png")), name, &runs)?;
+    }
+    Ok(())
+}
+
+fn progress_line(how: &Trained, result: &AgentResult, trained_s: &[f64], left: usize) -> String {
+    let mut line = match how {
+        Trained::Before => "already trained (skipped)".to_string(),
+        Trained::Fresh { s } => format!("trained in {s:.0} s"),
+        Trained::Resumed { generation, s } => {
+            format!("resumed at generation {generation}, trained in {s:.0} s")
+        }
+    };
+    for o in &result.objects {
+        line += &format!(
+            ", {} {}/{}",
+            o.name, o.positions_succeeded, o.positions_tried
+        );
+    }
+    if left > 0 && !trained_s.is_empty() {
+        let mean = trained_s.iter().sum::<f64>() / trained_s.len() as f64;
+        line += &format!("; about {} left", human_duration(mean * left as f64));
+    }
+    line
+}
+
+fn human_duration(s: f64) -> String {
+    match s {
+        s if s < 90.0 => format!("{s:.0} s"),
+        s if s < 90.0 * 60.0 => format!("{:.0} min", s / 60.0),
+        s => format!("{:.1} h", s / 3600.0),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use clap::Parser;
+
+    #[derive(Parser)]
+    struct Train {
+        #[command(flatten)]
+        args: crate::cli::train::TrainArgs,
+    }
+
+    fn config(scale: Scale, overrides: Overrides) -> Config {
+        Config {
+            scale,
+            out: PathBuf::from("/tmp/t3"),
+            participants: vec![Participant::A, Participant::F, Participant::A],
+            datasets: vec![2, 1],
+            seed: 5,
+            emg_seed: 3,
+            threads: 0,
+            overrides,
+            command_line: String::new(),
+        }
+    }
+
+    #[test]
+    fn agents_are_participants_by_datasets_without_repeats() {
+        let labels: Vec<String> = config(Scale::Quick, Overrides::default())
+            .agents()
+            .into_iter()
+            .map(AgentId::label)
+            .collect();
+        assert_eq!(labels, ["A-2", "A-1", "F-2", "F-1"]);
+    }
+
+    /// The recorded `myogrip train` command builds the very settings the agent got.
+    #[test]
+    fn the_recorded_train_command_has_the_agents_settings() {
+        let overrides = Overrides {
+            generations: Some(2),
+            population: Some(4),
+        };
+        for (scale, overrides) in [
+            (Scale::Quick, overrides),
+            (Scale::Paper, Overrides::default()),
+        ] {
+            let c = config(scale, overrides);
+            for id in c.agents() {
+                let [train, eval] = c.agent_commands(id);
+                assert!(eval.contains("--positions 10"), "{eval}");
+                let words = train.split_whitespace().skip(1);
+                let args = Train::try_parse_from(words).unwrap().args;
+                let settings = crate::cli::train::settings(&args).unwrap();
+                assert_eq!(settings, c.settings(id), "{train}");
+            }
+        }
+        // F at paper scale: 300 generations (2 channels), A: 250.
+        let c = config(Scale::Paper, Overrides::default());
+        let f = AgentId {
+            participant: Participant::F,
+            dataset: 1,
+        };
+        assert_eq!(c.settings(f).generations, 300);
+        let a = AgentId {
+            participant: Participant::A,
+            ..f
+        };
+        assert_eq!(c.settings(a).generations, 250);
+    }
+
+    #[test]
+    fn durations_read_naturally() {
+        assert_eq!(human_duration(42.4), "42 s");
+        assert_eq!(human_duration(21.0 * 60.0), "21 min");
+        assert_eq!(human_duration(3.0 * 3600.0), "3.0 h");
+    }
+}

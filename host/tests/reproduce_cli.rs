@@ -1,0 +1,143 @@
+//! `myogrip reproduce table3` end to end on a tiny budget: the files and the documented JSON,
+//! and a rerun that skips the finished agents and rewrites the same table.
+use std::path::Path;
+use std::process::Command;
+
+const BIN: &str = env!("CARGO_BIN_EXE_myogrip");
+
+const OBJECT_FIELDS: [&str; 5] = [
+    "name",
+    "positions_tried",
+    "positions_succeeded",
+    "positions_succeeded_paper_rule",
+    "success",
+];
+const WILCOXON_FIELDS: [&str; 6] = [
+    "n",
+    "statistic",
+    "p",
+    "variant",
+    "theta_sum_750_mean",
+    "theta_sum_1200_mean",
+];
+
+/// Runs the command into `out`, asserts success and returns its stderr.
+fn reproduce(out: &Path) -> String {
+    let output = Command::new(BIN)
+        .args([
+            "reproduce",
+            "table3",
+            "--scale",
+            "quick",
+            "--participants",
+            "A,F",
+        ])
+        .args([
+            "--datasets",
+            "1",
+            "--generations",
+            "2",
+            "--population",
+            "4",
+            "--out",
+        ])
+        .arg(out)
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&output.stderr).into_owned();
+    assert!(output.status.success(), "{stderr}");
+    stderr
+}
+
+fn json(out: &Path) -> serde_json::Value {
+    serde_json::from_slice(&std::fs::read(out.join("table3.json")).unwrap()).unwrap()
+}
+
+fn assert_png(path: &Path) {
+    let bytes = std::fs::read(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    assert!(
+        bytes.starts_with(b"\x89PNG\r\n\x1a\n"),
+        "{}",
+        path.display()
+    );
+    assert!(
+        bytes.len() > 5000,
+        "{}: {} bytes",
+        path.display(),
+        bytes.len()
+    );
+}
+
+#[test]
+fn table3_writes_its_files_and_a_rerun_skips_finished_agents() {
+    let out = std::env::temp_dir().join(format!("myogrip-reproduce-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&out);
+    let first = reproduce(&out);
+    assert!(first.contains("agent A-1 (1/2): trained in"), "{first}");
+    assert!(first.contains("agent F-1 (2/2): trained in"), "{first}");
+
+    let md = std::fs::read_to_string(out.join("table3.md")).unwrap();
+    assert!(md.contains("| A-1 |") && md.contains("| F-1 |"), "{md}");
+    assert!(md.contains("0.0011") && md.contains("12/12"), "{md}");
+    assert!(md.contains("reproduce table3 --scale quick"), "{md}");
+    for object in ["Cuboid0", "Sphere2"] {
+        assert_png(&out.join(format!("fig4_{object}.png")));
+        assert_png(&out.join(format!("fig4_hold_{object}.png")));
+    }
+
+    let v = json(&out);
+    assert_eq!(v["scale"], "quick");
+    assert!(v["wall_s"].as_f64().unwrap() > 0.0);
+    assert_eq!(v["settings_overrides"]["generations"], 2);
+    assert_eq!(v["settings_overrides"]["population"], 4);
+    let commands = v["commands"].as_array().unwrap();
+    assert!(commands[0].as_str().unwrap().contains("reproduce table3"));
+    let agents = v["agents"].as_array().unwrap();
+    assert_eq!(agents.len(), 2);
+    for (agent, participant) in agents.iter().zip(["A", "F"]) {
+        assert_eq!(agent["participant"], participant);
+        assert_eq!(agent["dataset"], 1);
+        let model = agent["model"].as_str().unwrap();
+        assert_eq!(model, format!("agents/{participant}-1/model.myogrip"));
+        assert!(out.join(model).exists());
+        let objects = agent["objects"].as_array().unwrap();
+        let names: Vec<&str> = objects
+            .iter()
+            .map(|o| o["name"].as_str().unwrap())
+            .collect();
+        assert_eq!(names, ["Cuboid0", "Sphere2"]);
+        for o in objects {
+            for field in OBJECT_FIELDS {
+                assert!(!o[field].is_null(), "{field} in {o}");
+            }
+            assert_eq!(o["positions_tried"], 10);
+            let ours = o["positions_succeeded"].as_u64().unwrap();
+            // Our rule is the paper's and one more condition.
+            assert!(ours <= o["positions_succeeded_paper_rule"].as_u64().unwrap());
+            assert_eq!(o["success"].as_bool().unwrap(), ours >= 8);
+        }
+    }
+    for object in ["Cuboid0", "Sphere2"] {
+        let w = &v["wilcoxon"][object];
+        for field in WILCOXON_FIELDS {
+            assert!(w.get(field).is_some(), "{field} in {w}");
+        }
+        assert!(w["n"].as_u64().unwrap() <= 2);
+    }
+
+    let second = reproduce(&out);
+    assert!(
+        second.contains("agent A-1 (1/2): already trained (skipped)"),
+        "{second}"
+    );
+    assert!(
+        second.contains("agent F-1 (2/2): already trained (skipped)"),
+        "{second}"
+    );
+    let mut again = json(&out);
+    let mut before = v;
+    before["wall_s"] = 0.into();
+    again["wall_s"] = 0.into();
+    assert_eq!(before, again);
+    let _ = std::fs::remove_dir_all(&out);
+}
