@@ -1,24 +1,28 @@
 //! SPEC §2: the recurrent controller, fixed point plus an f32 reference, and Eq. 19.
 //!
-//! Eq. 4 with τ = 1: `y_i(t) = tanh(y_i(t-1) + Σ_j w_ij y_j)`. A hidden neuron sums this
-//! step's inputs, the previous step's hidden states and a bias; an output neuron sums this
-//! step's hidden states and a bias; every neuron adds its own previous state (SPEC
-//! Decision). Inputs are the EMG features, then the touch bits.
+//! Eq. 4 with τ = 1: `y_i(t) = tanh(y_i(t-1) + Σ_j w_ij y_j)`. Every neuron adds its own
+//! previous state. In the paper's layered network ([`Wiring::Layered`]) a hidden neuron
+//! sums this step's inputs and an output neuron this step's hidden states, nothing else;
+//! [`Wiring::LayeredBias`] adds a bias per neuron, and [`Wiring::Full`] also gives every
+//! hidden neuron the previous step's hidden states. Inputs are the EMG features, then the
+//! touch bits.
 //!
 //! # Formats
 //! - Activations, inputs and states: `i16` Q2.14 ([`crate::fixed`], 1.0 = 16384); touch
 //!   bits are 0 or 16384; states stay in `[-16384, 16384]` after a step.
-//! - Weights ([`QuantWeights`]): LE `i16` bytes, hidden rows `[inputs.., hidden(t-1).., bias]`
-//!   then output rows `[hidden(t).., bias]`, each layer with one shift `0..=MAX_WEIGHT_SHIFT`
+//! - Weights ([`QuantWeights`]): LE `i16` bytes, the hidden rows then the output rows in the
+//!   layouts of [`Wiring`] (full: `[inputs.., hidden(t-1).., bias]`, `[hidden(t).., bias]`),
+//!   each layer with one shift `0..=MAX_WEIGHT_SHIFT`
 //!   (`w = q · 2^-shift`). [`NetworkQ`] borrows them (flash on the MCU) and keeps its state in
-//!   a [`NetState`] (two `[hidden | 1.0 | inputs]` activation buffers that take turns, and
-//!   the outputs; 352 bytes, no copy per step). [`PackedNet`] runs the same step on a copy
+//!   a [`NetState`] (two `[hidden | 1.0 | inputs]` activation buffers that take turns, the
+//!   layered wirings' `[inputs | 1.0]` buffer, and the outputs; 384 bytes, no copy per
+//!   step). [`PackedNet`] runs the same step on a copy
 //!   of the weights in a packed layout (rows reordered to the buffers' order and zero-padded
 //!   to groups of [`PACK_LANES`]), which the firmware keeps in RAM. Its layers run through a
 //!   [`PackedLayer`] kernel: [`PortableLayer`] here, whose dot products compile to `SMLALD`
 //!   on Cortex-M4 (two exact MACs per instruction; ≈ 6.3k instructions per step), or a
-//!   target's own one that keeps the contract (the firmware's assembly kernel, ≈ 2.8k;
-//!   both `cargo xtask fw bench`, default topology); bit-identical (test
+//!   target's own one that keeps the contract (the firmware's assembly kernel: ≈ 2.9k
+//!   instructions for 8-30-16 full, 2.1k layered; `cargo xtask fw bench`); bit-identical (test
 //!   `packed_steps_equal_file_steps_bit_for_bit`, and the firmware's on-target tests).
 //! - Accumulation: exact, in i64, at scale `2^-(14 + shift)`: `Σ q·a + bias·2^14 +
 //!   y(t-1)·2^shift`. Exact integer sums do not depend on the summation order, so a packed
@@ -107,7 +111,7 @@ pub const MAX_OUTPUTS: usize = JOINT_COUNT;
 /// | [`Wiring::Full`] | `[inputs.., hidden(t-1).., bias]` | `[hidden(t).., bias]` | 1666 |
 ///
 /// `Full` is the project's first reading of the paper: a 30×30 hidden recurrence and
-/// biases that Eq. 4/5 never mention (docs/method.md, "The network").
+/// biases that Eq. 4/5 never mention (docs/training.md, "Wiring").
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
 pub enum Wiring {
