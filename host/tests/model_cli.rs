@@ -89,8 +89,8 @@ fn inspect_reports_the_fields_and_weight_statistics() {
     let text = String::from_utf8(out.stdout).unwrap();
     for needle in [
         format!("size            {size} bytes"),
-        "format version  1".to_string(),
-        "8 inputs (3 EMG + 5 touch), 30 hidden, 16 outputs".to_string(),
+        "format version  2".to_string(),
+        "8 inputs (3 EMG + 5 touch), 30 hidden, 16 outputs, full wiring".to_string(),
         "parameters      1666".to_string(),
         "rate 2667.683 Hz, TEMG 5, 3 channels, high-pass 50 Hz, emgmax 8192".to_string(),
         "control period  10000 µs".to_string(),
@@ -107,6 +107,7 @@ fn inspect_reports_the_fields_and_weight_statistics() {
     assert_eq!(v["size"], size);
     assert_eq!(v["param_count"], 1666);
     assert_eq!(v["topology"]["hidden"], 30);
+    assert_eq!(v["topology"]["wiring"], "full");
     assert_eq!(v["features"]["iemgmax"].as_array().unwrap().len(), 3);
     assert_eq!(v["joint_table"].as_array().unwrap().len(), 16);
     assert_eq!(v["joint_table"][6]["min_cdeg"], -4500);
