@@ -19,27 +19,6 @@ const ANGLE_RANGE: std::ops::Range<f64> = -50.0..110.0;
 const SIZE: (u32, u32) = (1200, 640);
 const LEGEND_W: u32 = 150;
 
-/// Fonts tried for text, as for `fitness.png`; without any, the plots have no text.
-const FONT_PATHS: &[&str] = &[
-    "/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf",
-    "/usr/share/fonts/dejavu/DejaVuSans.ttf",
-    "/usr/share/fonts/TTF/DejaVuSans.ttf",
-    "/usr/share/fonts/truetype/liberation/LiberationSans-Regular.ttf",
-];
-
-fn font() -> bool {
-    use std::sync::OnceLock;
-    static FONT: OnceLock<bool> = OnceLock::new();
-    *FONT.get_or_init(|| {
-        FONT_PATHS.iter().any(|p| {
-            std::fs::read(p).ok().is_some_and(|bytes| {
-                let bytes: &'static [u8] = Box::leak(bytes.into_boxed_slice());
-                plotters::style::register_font("sans-serif", FontStyle::Normal, bytes).is_ok()
-            })
-        })
-    })
-}
-
 /// A joint's colour: one hue per finger, darker for proximal joints.
 fn colour(joint: usize) -> HSLColor {
     let name = JOINTS[joint].name;
@@ -299,7 +278,7 @@ fn draw(
     path: &Path,
     f: impl FnOnce(&DrawingArea<BitMapBackend<'_>, plotters::coord::Shift>, bool) -> anyhow::Result<()>,
 ) -> anyhow::Result<()> {
-    let text = font();
+    let text = crate::train::outputs::register_font();
     let tmp = path.with_extension("tmp.png");
     {
         let root = BitMapBackend::new(&tmp, SIZE).into_drawing_area();

@@ -190,8 +190,8 @@ impl Summary {
     }
 }
 
-/// Fonts tried for the plot's text, in order (Debian's fonts-dejavu-core first). Without
-/// any, the plot is drawn without text.
+/// Fonts tried for the plots' text (`fitness.png`, `myogrip reproduce`'s figures), in
+/// order (Debian's fonts-dejavu-core first). Without any, plots are drawn without text.
 const FONT_PATHS: &[&str] = &[
     "/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf",
     "/usr/share/fonts/dejavu/DejaVuSans.ttf",
@@ -199,7 +199,8 @@ const FONT_PATHS: &[&str] = &[
     "/usr/share/fonts/truetype/liberation/LiberationSans-Regular.ttf",
 ];
 
-fn register_font() -> bool {
+/// Registers the first font of [`FONT_PATHS`] found, once per process; whether one was.
+pub fn register_font() -> bool {
     use std::sync::OnceLock;
     static FONT: OnceLock<bool> = OnceLock::new();
     *FONT.get_or_init(|| {
