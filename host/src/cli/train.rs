@@ -57,13 +57,15 @@ pub struct TrainArgs {
     /// Environment 1 (open/close, no object) with or without the floor under the hand.
     #[arg(long, value_enum)]
     pub env1_floor: Option<OnOff>,
-    /// Let the CMA-ES mean compete with the final population for the agent.
-    #[arg(long)]
-    pub mean_candidate: bool,
+    /// Let the CMA-ES mean compete with the final population for the agent (`on` when
+    /// given without a value).
+    #[arg(long, value_enum, num_args = 0..=1, default_missing_value = "on")]
+    pub mean_candidate: Option<OnOff>,
     /// Place the objects anew every generation (one placement per generation, shared by
-    /// all its individuals) instead of at the nominal placement.
-    #[arg(long)]
-    pub vary_placement: bool,
+    /// all its individuals) instead of at the nominal placement (`on` when given without
+    /// a value).
+    #[arg(long, value_enum, num_args = 0..=1, default_missing_value = "on")]
+    pub vary_placement: Option<OnOff>,
     /// Choose the agent by its held-out fitness summed over this many placements (0 =
     /// nominal, then jittered; default 1).
     #[arg(long, value_parser = clap::value_parser!(u32).range(1..=100))]
@@ -106,6 +108,12 @@ pub enum OnOff {
     Off,
 }
 
+impl OnOff {
+    pub fn is_on(self) -> bool {
+        matches!(self, OnOff::On)
+    }
+}
+
 #[derive(Clone, Copy, Debug, ValueEnum)]
 pub enum Preset {
     Quick,
@@ -146,17 +154,17 @@ pub fn settings(args: &TrainArgs) -> anyhow::Result<Settings> {
     if let Some(c) = args.calibration {
         s.calibration = c;
     }
-    if args.mean_candidate {
-        s.mean_candidate = true;
+    if let Some(m) = args.mean_candidate {
+        s.mean_candidate = m.is_on();
     }
-    if args.vary_placement {
-        s.vary_placement = true;
+    if let Some(v) = args.vary_placement {
+        s.vary_placement = v.is_on();
     }
     if let Some(n) = args.selection_placements {
         s.selection_placements = n;
     }
     if let Some(f) = args.env1_floor {
-        s.env1_floor = matches!(f, OnOff::On);
+        s.env1_floor = f.is_on();
     }
     if let Some(k) = args.emg_weight_scale {
         s.emg_weight_scale = k;
@@ -327,6 +335,27 @@ impl Progress for Bar {
     fn finish(&mut self) {
         if let Some(bar) = self.bar.take() {
             bar.finish();
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::train::outputs::calibration_name;
+
+    #[test]
+    fn calibration_spellings_round_trip() {
+        for text in ["max", "p95", "p99.5", "p0.1", "p100"] {
+            let c = parse_calibration(text).unwrap();
+            assert_eq!(calibration_name(c), text);
+        }
+        assert_eq!(
+            parse_calibration("p95").unwrap(),
+            CalibrationStatistic::Percentile { per_mille: 950 }
+        );
+        for bad in ["p0", "p100.1", "p95.55", "95", "pmax", ""] {
+            assert!(parse_calibration(bad).is_err(), "{bad:?} accepted");
         }
     }
 }

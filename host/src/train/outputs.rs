@@ -4,6 +4,7 @@ use std::io::Write;
 use std::path::Path;
 
 use anyhow::Context;
+use myogrip_shared::emg::CalibrationStatistic;
 use myogrip_shared::protocol::image_crc32;
 use serde::{Deserialize, Serialize};
 
@@ -117,6 +118,19 @@ pub fn truncate_log(path: &Path, rows: usize) -> anyhow::Result<()> {
     super::write_atomic(path, (kept.join("\n") + "\n").as_bytes())
 }
 
+/// `--calibration`'s spelling of `c`: `max`, or `pN` with N in percent (`p95`, `p99.5`).
+pub fn calibration_name(c: CalibrationStatistic) -> String {
+    match c {
+        CalibrationStatistic::Max => "max".to_string(),
+        CalibrationStatistic::Percentile { per_mille } if per_mille % 10 == 0 => {
+            format!("p{}", per_mille / 10)
+        }
+        CalibrationStatistic::Percentile { per_mille } => {
+            format!("p{}.{}", per_mille / 10, per_mille % 10)
+        }
+    }
+}
+
 /// `summary.json`.
 #[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct Summary {
@@ -129,6 +143,17 @@ pub struct Summary {
     pub seed: u64,
     pub variant: String,
     pub sigma0: f64,
+    /// The network and the recipe's choices, so a model file's provenance is on record
+    /// beside it (the model stores the calibrated `iemgmax`, not how it was chosen).
+    pub hidden: u8,
+    pub wiring: String,
+    pub emg_weight_scale: f64,
+    /// `max` or `pN` (`--calibration`).
+    pub calibration: String,
+    pub env1_floor: bool,
+    pub vary_placement: bool,
+    pub selection_placements: u32,
+    pub mean_candidate: bool,
     pub threads: usize,
     pub evaluations: u64,
     pub final_best_fitness: f64,
@@ -172,6 +197,14 @@ impl Summary {
             seed: s.seed,
             variant: format!("{:?}", s.variant).to_lowercase(),
             sigma0: s.sigma0,
+            hidden: s.hidden,
+            wiring: s.wiring.name().to_string(),
+            emg_weight_scale: s.emg_weight_scale,
+            calibration: calibration_name(s.calibration),
+            env1_floor: s.env1_floor,
+            vary_placement: s.vary_placement,
+            selection_placements: s.selection_placements,
+            mean_candidate: s.mean_candidate,
             threads,
             evaluations: last.map_or(0, |r| r.evaluations),
             final_best_fitness: last.map_or(f64::NAN, |r| r.best),
