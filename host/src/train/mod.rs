@@ -143,24 +143,31 @@ impl Scale {
     }
 }
 
-/// The quick scale's population, generations and network (docs/training.md).
+/// The quick scale's budget (docs/training.md, "The recipe"): about Hansen's default λ
+/// for the paper network's 720 weights (4 + ⌊3 ln 720⌋ = 23), and as many generations as
+/// fit in a few minutes on two cores.
 pub const QUICK_POPULATION: usize = 24;
 pub const QUICK_GENERATIONS: u64 = 80;
-pub const QUICK_HIDDEN: u8 = 4;
-pub const QUICK_EMG_WEIGHT_SCALE: f64 = 8.0;
-pub const QUICK_WIRING: Wiring = Wiring::Full;
+
+/// The recipe's choices beyond the paper, at both scales (docs/training.md, "The recipe";
+/// the runs behind them are in docs/lab-notes/): the 95th percentile of the training
+/// dataset's iEMG frames calibrates `iemgmax` instead of the loudest frame, and
+/// environment 1 has no floor under the hand, so its touch inputs carry no signal that
+/// the pickups do not have.
+pub const RECIPE_CALIBRATION: CalibrationStatistic =
+    CalibrationStatistic::Percentile { per_mille: 950 };
+pub const RECIPE_ENV1_FLOOR: bool = false;
 
 impl Settings {
     /// The recipe at `scale` for `emg`: what `myogrip train` and `myogrip reproduce` run
-    /// without tuning flags.
+    /// without tuning flags. Both scales train the paper's network.
     pub fn recipe(scale: Scale, emg: EmgSource, channels: u8) -> Settings {
         let mut s = Settings::paper(emg, channels);
+        s.calibration = RECIPE_CALIBRATION;
+        s.env1_floor = RECIPE_ENV1_FLOOR;
         if scale == Scale::Quick {
             s.population = QUICK_POPULATION;
             s.generations = QUICK_GENERATIONS;
-            s.hidden = QUICK_HIDDEN;
-            s.emg_weight_scale = QUICK_EMG_WEIGHT_SCALE;
-            s.wiring = QUICK_WIRING;
         }
         s
     }
