@@ -3,9 +3,9 @@
 
 Loads the MJCF written by `myogrip export-mjcf --object Cuboid0`, replays the script that
 the file carries in its <custom> numerics (grasp targets for steps 1-750, open after; the
-base trajectory of SPEC §4: hold to 450, rise by `pickup_lift_m` over 451-550, hold to 650,
-descend over 651-750), one mj_step per 0.01 s control step, and prints one JSON object
-with the same keys as `myogrip bench sim --json`. Only mj_step is timed.
+base trajectory of docs/method.md §6.6: hold to 450, rise by `pickup_lift_m` over 451-550,
+hold to 650, descend over 651-750), one mj_step per 0.01 s control step, and prints one
+JSON object with the same keys as `myogrip bench sim --json`. Only mj_step is timed.
 """
 import argparse
 import json

@@ -39,7 +39,7 @@ use myogrip_shared::protocol::{self, Message, ModelSlot, NodeState};
 use crate::board::{FlashFile, HostFlash, LinkBus};
 use crate::buslog::BusLog;
 
-/// Steps of the episode the stream drives (SPEC §4).
+/// Steps of the episode the stream drives (Tgen, docs/method.md §2).
 pub const EPISODE_TICKS: u64 = 1200;
 
 /// Faults the controller process injects into its own inputs.
@@ -66,7 +66,7 @@ pub struct ControllerOptions {
     /// A folder keeping the model flash between runs.
     pub store: Option<PathBuf>,
     pub injections: Injections,
-    /// Ticks of an episode (the hand's steps; 1200 by SPEC §4).
+    /// Ticks of an episode (the hand's steps; Tgen = 1200, docs/method.md §2).
     pub episode_ticks: u64,
     /// Exit this many ticks after an episode ended.
     pub exit_after_episode: Option<u64>,

@@ -41,13 +41,13 @@ use myogrip_shared::protocol::{
 
 use crate::buslog::BusLog;
 
-/// Episode steps (SPEC §4: Tgen = 1200).
+/// Episode steps (docs/method.md §2: Tgen = 1200).
 pub const EPISODE_STEPS: u32 = 1200;
 /// Ticks between heartbeats in lock-step: 100 ms at the 10 ms control period.
 pub const HEARTBEAT_TICKS: u32 = 10;
 /// Ticks without a controller heartbeat before the hand reports it lost (300 ms).
 pub const CONTROLLER_HEARTBEAT_TIMEOUT_TICKS: u32 = 30;
-/// The control period the hand steps with (SPEC §4).
+/// The control period the hand steps with (docs/method.md §6.1).
 pub const PERIOD: Duration = Duration::from_millis(10);
 
 /// How the hand is paced.

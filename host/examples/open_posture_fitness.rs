@@ -1,8 +1,9 @@
-//! What SPEC §5's fitness pays for each opening posture (docs/training.md, "What it takes
-//! to learn the switch"): the scripted grasp (80 % of every joint's maximum) through step
-//! 750 of the pickup, then every target at a fraction of it; prints the opening phase's
-//! (steps 751–1200) f2 and its parts for Cuboid0 and Sphere2 at position 0, and θsum at
-//! step 1200. `cargo run --release -p myogrip-host --example open_posture_fitness`
+//! What the fitness pays for each opening posture (the measurement behind the rays seeing
+//! the object only: docs/lab-notes/2026-12-20-before-the-recipe.md): the scripted grasp
+//! (80 % of every joint's maximum) through step 750 of the pickup, then every target at a
+//! fraction of it; prints the opening phase's (steps 751–1200) f2 and its parts for Cuboid0
+//! and Sphere2 at position 0, and θsum at step 1200.
+//! `cargo run --release -p myogrip-host --example open_posture_fitness`
 use myogrip_host::emg_data::Motion;
 use myogrip_host::episode::world::World;
 use myogrip_host::sim::episode::{

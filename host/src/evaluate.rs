@@ -1,5 +1,5 @@
-//! The evaluation of SPEC §7: a model's closed-loop pickup of each object, on the held-out
-//! dataset's sequence 2, at one or more object positions, judged by the success rule.
+//! The evaluation of docs/method.md §6.12: a model's closed-loop pickup of each object, on the
+//! held-out dataset's sequence 2, at one or more object positions, judged by the success rule.
 //!
 //! Per object the result reports how many positions were tried and succeeded; `success`
 //! is "any position succeeded" (paper Table 4: an object counts as grasped if any of its

@@ -7,7 +7,7 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, Normal};
 
-/// SPEC §6 Decision: CMA-ES starts from mean 0 with σ0 = 0.5, so a fresh model's weights
+/// docs/method.md §6.10: CMA-ES starts from mean 0 with σ0 = 0.5, so a fresh model's weights
 /// are drawn from N(0, 0.5²).
 pub const INIT_SIGMA: f32 = 0.5;
 

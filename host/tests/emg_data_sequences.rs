@@ -1,5 +1,5 @@
-//! The paper's data layout (SPEC §4): segments, the dataset split, order within a motion,
-//! both time bases, cycling notes, calibration and the synthetic participants.
+//! The paper's data layout (docs/method.md §6.3): segments, the dataset split, order within a
+//! motion, both time bases, cycling notes, calibration and the synthetic participants.
 use myogrip_host::emg_data::layout::dataset_ranges;
 use myogrip_host::emg_data::synthetic::{self, Participant, SyntheticOptions, traits};
 use myogrip_host::emg_data::{

@@ -1,7 +1,7 @@
 //! The physics holds what the paper lifts: a scripted grasp (every joint to 80 % of its
 //! maximum for steps 1–750, open after) on each training object at its nominal spot, with
-//! the base trajectory of SPEC §4, keeps the object off the floor through the whole hold
-//! window (steps 551–650), and the object is back on the floor, untouched, after opening.
+//! the base trajectory of docs/method.md §6.6, keeps the object off the floor through the whole
+//! hold window (steps 551–650), and the object is back on the floor, untouched, after opening.
 use myogrip_host::episode::world::World;
 use myogrip_host::sim::{self, HandWorld, WorldConfig, episode};
 

@@ -2,7 +2,7 @@
 //!
 //! Features, touch inputs and neuron states are `i16` in **Q2.14**: `1.0 == 16384`,
 //! representable range `[-2, 2)`. Q2.14 rather than Q1.15 so that the values the
-//! controller sees most often — a saturated feature (`x = 1`, SPEC §1 Eq. 25), a closed
+//! controller sees most often — a saturated feature (`x = 1`, Eq. 25), a closed
 //! touch sensor (`c = 1`) and a saturated neuron — are exact.
 
 /// Fractional bits of an activation.

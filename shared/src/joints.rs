@@ -1,4 +1,4 @@
-//! The hand's one joint table (SPEC §3, paper Table 1a) and its sensor counts.
+//! The hand's one joint table (paper Table 1a, docs/method.md §5) and its sensor counts.
 //!
 //! Order is fixed and is the order of network outputs, joint-target frames and joint-state
 //! frames: thumb 1st–4th, then index, middle, ring, little, each 1st–3rd (proximal first).
@@ -25,7 +25,7 @@ const fn joint(name: &'static str, min_deg: f32, max_deg: f32) -> Joint {
     }
 }
 
-/// Paper Table 1a. The sum of maxima is 1440° (θmax of the fitness, SPEC §5).
+/// Paper Table 1a. The sum of maxima is 1440° (θmax of the fitness, docs/method.md §4.4).
 pub const JOINTS: [Joint; JOINT_COUNT] = [
     joint("thumb_1", -10.0, 80.0),
     joint("thumb_2", -10.0, 60.0),

@@ -5,7 +5,7 @@ use crate::joints::JOINT_COUNT;
 use crate::network::{JOINT_RANGES_CENTIDEG, JointRangeCentideg, targets_centideg};
 
 /// Fastest a joint target may move, centidegrees per second (1000°/s, 10° per 10 ms tick).
-/// The motor law (SPEC Eq. 20, ωv = 2 s⁻¹) follows a target with a 0.5 s time constant, so
+/// The motor law (Eq. 20, ωv = 2 s⁻¹) follows a target with a 0.5 s time constant, so
 /// a target sweeping the widest range (135°) in 0.135 s changes a trained grasp little,
 /// while a model chattering between extremes every tick is cut to ±10° of target motion.
 pub const MAX_TARGET_RATE_CDEG_PER_S: u32 = 100_000;

@@ -98,7 +98,7 @@ pub fn run() -> Result<()> {
 
     println!(
         "\ndemo 5/6: the shipped trained agent ({AGENT}) picks up the training objects on \
-         held-out EMG (SPEC §7)"
+         held-out EMG (docs/method.md §6.12)"
     );
     sh::run(
         myogrip()

@@ -1,6 +1,7 @@
 //! `cargo xtask setup`: install what later steps need, only if missing, saying what it does.
 //!
-//! Facts behind each step are in `shared/notes/toolchains.md` of the project:
+//! Facts behind each step (measured on the build machine; the resulting Cortex-M toolchain
+//! is described in firmware/README.md, "Build"):
 //! - no rustup target can be downloaded here, so the Cortex-M build uses Debian's Rust
 //!   (`rustc-web`, with the library source for `-Zbuild-std` and `lld` for linking);
 //! - installing Debian's `qemu-system-arm` would remove the machine's `qemu-utils`, so it is

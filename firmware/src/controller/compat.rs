@@ -45,7 +45,7 @@ impl DeviceConfig {
 #[repr(u8)]
 pub enum Incompatibility {
     /// Trained in the `paper` time base (one recorded frame per step), which no device can
-    /// replay in real time (SPEC §4).
+    /// replay in real time (docs/method.md §6.2).
     PaperTimeBase = 1,
     /// The model uses more EMG channels than the ADC converts.
     TooManyChannels = 2,

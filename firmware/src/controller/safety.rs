@@ -51,7 +51,7 @@ pub const HAND_HEARTBEAT_TIMEOUT_MS: u32 = myogrip_shared::protocol::HEARTBEAT_T
 /// alive. Three periods tolerate one late tick without feeding a stalled loop.
 pub const WATCHDOG_MAX_TICK_GAP_TICKS: u32 = 3;
 
-/// The posture sent without a valid model (SPEC §3: all joints at 0° is the open flat
+/// The posture sent without a valid model (docs/method.md §6.6: all joints at 0° is the open flat
 /// hand), each joint's 0° clamped into its range.
 pub const OPEN_POSTURE_CDEG: [i16; JOINT_COUNT] = {
     let mut out = [0i16; JOINT_COUNT];

@@ -1,4 +1,5 @@
-//! `myogrip eval`: the SPEC §7 evaluation of a model file (see [`crate::evaluate`]).
+//! `myogrip eval`: the evaluation of a model file (docs/method.md §6.12; see
+//! [`crate::evaluate`]).
 use std::path::PathBuf;
 
 use anyhow::{Context, bail};

@@ -35,9 +35,9 @@ enum Command {
     Vectors(vectors::VectorsArgs),
     /// Write the simulated hand (joints, limits, Eq. 20 motors) as MuJoCo MJCF.
     ExportMjcf(sim::ExportMjcfArgs),
-    /// Evolve a controller with CMA-ES in the simulated hand (SPEC §4–§6).
+    /// Evolve a controller with CMA-ES in the simulated hand (docs/training.md).
     Train(Box<train::TrainArgs>),
-    /// Closed-loop pickup of objects by a model on held-out EMG, judged by SPEC §7.
+    /// Closed-loop pickup of objects by a model on held-out EMG, judged by docs/method.md §6.12.
     Eval(Box<eval::EvalArgs>),
     /// Benchmarks (physics cost of the pickup episode).
     #[command(subcommand)]

@@ -40,10 +40,10 @@ pub struct TrainArgs {
     /// CMA-ES covariance model.
     #[arg(long, value_enum, default_value_t = CmaArg::Sep)]
     pub cma: CmaArg,
-    /// Initial step size σ0 (SPEC §6: 0.5).
+    /// Initial step size σ0 (the paper: 0.5).
     #[arg(long)]
     pub sigma0: Option<f64>,
-    /// Hidden neurons (SPEC §2: 30).
+    /// Hidden neurons (the paper: 30).
     #[arg(long)]
     pub hidden: Option<u8>,
     /// Network wiring: layered (the paper's: each neuron's own state is its only

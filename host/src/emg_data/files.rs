@@ -8,7 +8,7 @@
 //!   `emgmax`, the full scale of Eq. 23, is a model parameter, 8192 for a 14-bit ADC).
 //! - `channels` picks the same columns (0-based index or header name) in every file; all
 //!   files must then have the same channel count (1..=8).
-//! - Any rate: the model's feature parameters take it (SPEC §1 Decision).
+//! - Any rate: the model's feature parameters take it (docs/method.md §6.4).
 //! - Too short: see [`super::layout::dataset_ranges`] and the crate docs of
 //!   [`super`]: a motion is cycled in order; less than two whole iEMG windows of a motion
 //!   is an error naming the length needed.

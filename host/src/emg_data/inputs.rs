@@ -21,7 +21,7 @@ pub enum Unit {
 }
 
 /// A sequence needed more of one motion than its dataset holds, so the motion's blocks
-/// were cycled in order (SPEC §4 Decision). `Display` is the message the tools print.
+/// were cycled in order (docs/method.md §6.3). `Display` is the message the tools print.
 #[derive(Clone, Debug, PartialEq)]
 pub struct CycleNote {
     pub source: String,
@@ -52,7 +52,7 @@ impl fmt::Display for CycleNote {
             f,
             "{}: dataset {} sequence {} ({base} time base) needs {} {unit} of {} EMG \
              ({:.2} s) but the dataset holds {} ({:.2} s) in {} block(s): they are cycled \
-             in order {:.2} times (SPEC §4)",
+             in order {:.2} times (docs/method.md §6.3)",
             self.source,
             self.dataset.number(),
             self.sequence.number(),

@@ -1,10 +1,10 @@
-//! The paper's data layout (SPEC §4): the dataset split, the two sequences, and the cyclic
-//! reading of a motion's blocks. Pure functions over sample indices.
+//! The paper's data layout (docs/method.md §6.3): the dataset split, the two sequences, and the
+//! cyclic reading of a motion's blocks. Pure functions over sample indices.
 use std::ops::Range;
 
 use super::{Dataset, EmgRecording, Motion, Sequence};
 
-/// Tgen: steps per episode, and so per sequence (SPEC §4).
+/// Tgen: steps per episode, and so per sequence (docs/method.md §2).
 pub const SEQUENCE_STEPS: usize = 1200;
 
 /// A run of consecutive steps with one motion.
@@ -18,7 +18,7 @@ const fn seg(motion: Motion, steps: usize) -> Segment {
     Segment { motion, steps }
 }
 
-/// Sequence 1, SPEC §4 Decision: grasp and open alternate, grasp first, in segments that
+/// Sequence 1 (docs/method.md §6.3): grasp and open alternate, grasp first, in segments that
 /// shrink 300, 300, 200, 200, 100, 100 steps (the switching speeds up).
 const SEQUENCE_1: [Segment; 6] = [
     seg(Motion::Grasp, 300),
@@ -29,7 +29,7 @@ const SEQUENCE_1: [Segment; 6] = [
     seg(Motion::Open, 100),
 ];
 
-/// Sequence 2, SPEC §4: grasp for steps 1–750, open for 751–1200.
+/// Sequence 2 (docs/method.md §6.3): grasp for steps 1–750, open for 751–1200.
 const SEQUENCE_2: [Segment; 2] = [seg(Motion::Grasp, 750), seg(Motion::Open, 450)];
 
 /// The segments of a sequence, in step order; their steps sum to [`SEQUENCE_STEPS`].
@@ -88,7 +88,7 @@ pub fn dataset_ranges(
 
 /// Reads a motion's ranges in order, `unit` indices at a time (a sample in realtime, a
 /// window's first sample in the paper base), starting over at the first range after the
-/// last (SPEC §4 Decision: a too-short recording is cycled through its blocks in order).
+/// last (docs/method.md §6.3: a too-short recording is cycled through its blocks in order).
 #[derive(Clone, Debug)]
 pub struct MotionCursor {
     ranges: Vec<Range<usize>>,

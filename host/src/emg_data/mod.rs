@@ -1,4 +1,4 @@
-//! EMG data for the paper's tasks (SPEC §4 "Data", §1): recordings (the built-in synthetic
+//! EMG data for the paper's tasks (docs/method.md §6.3, §6.4): recordings (the built-in synthetic
 //! participants A–F or real CSV files), their split into datasets 1 and 2, the arrangement
 //! into sequence 1 (environment 1) and sequence 2 (environment 2), the calibration of
 //! `iemgmax`, and the per-step network inputs in both EMG time bases.
@@ -17,7 +17,7 @@
 //!    `shared`'s fixed-point [`FeatureExtractor`]) and the step's motion label, computed
 //!    once per (recording, dataset, sequence, time base) and shared by every individual.
 //!
-//! # Time bases (SPEC §4; `shared::model::TimeBase`)
+//! # Time bases (docs/method.md §6.2; `shared::model::TimeBase`)
 //! - **paper**: the recording's iEMG frames are computed once in recorded order (as the
 //!   paper measured them), then step `t` consumes the next frame of its motion, in order.
 //! - **realtime** (what ships): the sequence is played as a raw sample stream: step `k`
@@ -25,7 +25,7 @@
 //!   fresh [`FeatureExtractor`] runs over the stream exactly as the firmware would, and step
 //!   `k` sees the latest complete frame after sample `tick_sample_index(k)`.
 //!
-//! **Too short** (SPEC §4 Decision): when a sequence needs more of a motion than the
+//! **Too short** (docs/method.md §6.3): when a sequence needs more of a motion than the
 //! dataset holds (always in realtime: sequence 2 needs 750 steps × 26.68 = 20008 grasp
 //! samples, the paper's dataset holds 800 frames = 4000), the motion's blocks are cycled in
 //! order; every such case is reported as a [`CycleNote`] that the tools print. A motion
@@ -75,7 +75,7 @@ impl Motion {
     }
 }
 
-/// Dataset 1 (first half of the recording) or 2 (second half), SPEC §4.
+/// Dataset 1 (first half of the recording) or 2 (second half), docs/method.md §6.3.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum Dataset {
     One,

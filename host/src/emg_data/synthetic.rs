@@ -1,4 +1,4 @@
-//! The built-in synthetic participants A–F (SPEC §4 Decision: the paper's recordings are
+//! The built-in synthetic participants A–F (docs/method.md §6.3: the paper's recordings are
 //! not public). Deterministic from (participant, seed); raw `i16` samples at 2667.683 Hz in
 //! the 14-bit range, in the paper's layout.
 //!
@@ -107,7 +107,7 @@ impl Participant {
         }
     }
 
-    /// EMG channels: 3 for A–E, 2 for F (SPEC §1).
+    /// EMG channels: 3 for A–E, 2 for F (docs/method.md §5).
     pub fn channels(self) -> u8 {
         traits(self).channels
     }

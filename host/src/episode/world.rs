@@ -2,10 +2,10 @@
 //! more: joint targets and the base height in, sensors out, one control step at a time.
 use myogrip_shared::joints::{JOINT_COUNT, TOUCH_COUNT};
 
-/// SPEC §4 Decision: one control step is 0.01 s (physics may sub-step inside it).
+/// docs/method.md §6.1: one control step is 0.01 s (physics may sub-step inside it).
 pub const CONTROL_STEP_S: f32 = 0.01;
 
-/// What the sensors read after a step (SPEC §2.2, §3).
+/// What the sensors read after a step (docs/method.md §4.1, §6.7).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Sensors {
     /// Eq. 2: each distal phalanx touches the floor or the object. Controller input c(t).
@@ -16,10 +16,10 @@ pub struct Sensors {
     /// The object's centre height above the floor in metres; `None` without an object.
     /// Fitness only.
     pub object_height_m: Option<f32>,
-    /// Whether the object touches the floor (the success rule of SPEC §7); false
+    /// Whether the object touches the floor (the success rule, docs/method.md §6.12); false
     /// without an object.
     pub object_on_floor: bool,
-    /// Whether any fingertip touch sensor touches the object (SPEC §7 "released").
+    /// Whether any fingertip touch sensor touches the object ("released", docs/method.md §6.12).
     pub object_touched: bool,
     /// Current joint angles in degrees, joint order of `shared::joints`.
     pub joint_angles_deg: [f32; JOINT_COUNT],

@@ -1,6 +1,6 @@
 //! The paper's pickup episode with a scripted hand instead of a network: the base
-//! trajectory of SPEC §4, a grasp posture for steps 1–750 and the open hand after. Used by
-//! `myogrip bench sim`, by `bench/mujoco_ratio.sh` (which replays the same script in
+//! trajectory of docs/method.md §6.6, a grasp posture for steps 1–750 and the open hand after. Used
+//! by `myogrip bench sim`, by `bench/mujoco_ratio.sh` (which replays the same script in
 //! MuJoCo) and by the hold test.
 use std::time::Instant;
 
@@ -9,16 +9,16 @@ use myogrip_shared::joints::{JOINT_COUNT, JOINTS};
 use crate::episode::world::{Sensors, World};
 use crate::tasks::success;
 
-/// Tgen (SPEC §4).
+/// Tgen (docs/method.md §2).
 pub const EPISODE_STEPS: u32 = 1200;
 /// Last step of sequence 2's grasp EMG (1-based).
 pub const GRASP_END_STEP: u32 = 750;
-/// The lift of SPEC §4 (m).
+/// The lift of docs/method.md §6.6 (m).
 pub const LIFT_M: f32 = 0.10;
-/// The hold-in-the-air window of SPEC §7's success rule (1-based, inclusive).
+/// The hold-in-the-air window of the success rule (docs/method.md §6.12; 1-based, inclusive).
 pub const HOLD_WINDOW: (u32, u32) = (*success::HOLD_STEPS.start(), *success::HOLD_STEPS.end());
 
-/// SPEC §4 Decision: the base height above its start pose at 1-based `step`: 0 for
+/// docs/method.md §6.6: the base height above its start pose at 1-based `step`: 0 for
 /// 1–450, rising linearly to 0.10 m over 451–550, held over 551–650, descending linearly
 /// over 651–750, 0 after.
 pub fn base_height_m(step: u32) -> f32 {
@@ -31,7 +31,7 @@ pub fn base_height_m(step: u32) -> f32 {
     }
 }
 
-/// The scripted grasp: this fraction of every joint's maximum (SPEC §3: the maxima are
+/// The scripted grasp: this fraction of every joint's maximum (docs/method.md §6.6: the maxima are
 /// the fist). 0.8 held Cuboid0 and Sphere2 each at 7 of 8 positions (indices 0–7);
 /// 0.9 and 1.0 held 5–7 of 8.
 pub const GRASP_FRACTION: f32 = 0.8;
@@ -53,10 +53,10 @@ pub fn scripted_targets(step: u32) -> [i16; JOINT_COUNT] {
 /// What a scripted pickup did.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct PickupOutcome {
-    /// The object never touched the floor during the hold window (SPEC §7).
+    /// The object never touched the floor during the hold window (docs/method.md §6.12).
     pub held: bool,
     /// The object rests on the floor at the last step, untouched by any fingertip, with the
-    /// hand open (SPEC §7's release rule, `tasks::success::released_at`).
+    /// hand open (the release rule of docs/method.md §6.12, `tasks::success::released_at`).
     pub released: bool,
     /// Highest object centre reached (m above the floor).
     pub max_height_m: f32,

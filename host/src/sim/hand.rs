@@ -1,5 +1,5 @@
-//! The hand's geometry, masses and joint frames (SPEC §3, paper Table 1b), as plain data:
-//! the rapier world ([`super::HandWorld`]) and the MuJoCo export ([`super::mjcf`]) are both
+//! The hand's geometry, masses and joint frames (paper Table 1b, docs/method.md §6.6), as plain
+//! data: the rapier world ([`super::HandWorld`]) and the MuJoCo export ([`super::mjcf`]) are both
 //! built from [`HandModel::paper`], so the two simulators see one hand.
 //!
 //! # Hand frame (a right hand, palm down)

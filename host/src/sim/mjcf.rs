@@ -3,8 +3,8 @@
 //!
 //! What maps to what:
 //! - body tree: `hand` (the base, a `slide` joint along +Y driven by a stiff `position`
-//!   actuator along SPEC §4's trajectory; rapier moves the floor instead, in the hand's
-//!   frame, which is the same relative motion), then one body per segment
+//!   actuator along the trajectory of docs/method.md §6.6; rapier moves the floor instead, in the
+//!   hand's frame, which is the same relative motion), then one body per segment
 //!   with the rest pose relative to its parent; palm segments carry no joint.
 //! - joints: `hinge`s named as in `shared::joints`, axis in the child frame, `range` from
 //!   the joint table, `damping` = `WorldConfig::joint_damping_nms`.

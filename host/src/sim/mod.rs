@@ -1,6 +1,6 @@
-//! The simulated hand and its world (SPEC §3–§4, §7): the 16-joint hand of paper Table 1 in
-//! rapier3d, a floor, one optional object, the motor law of Eq. 20 and the sensors of
-//! SPEC §3. No command-line concerns here: the trainer, `myogrip bench sim`,
+//! The simulated hand and its world (docs/method.md §6.6–§6.8): the 16-joint hand of paper Table 1
+//! in rapier3d, a floor, one optional object, the motor law of Eq. 20 and the sensors of
+//! docs/method.md §4.1. No command-line concerns here: the trainer, `myogrip bench sim`,
 //! `myogrip export-mjcf` and hil-sim all use this module.
 //!
 //! # Using it

@@ -1,5 +1,5 @@
-//! The objects of SPEC §7, read from a TOML file (`host/data/objects.toml` is embedded as
-//! the default; its header documents every field), and where each one starts.
+//! The objects of docs/method.md §6.8, read from a TOML file (`host/data/objects.toml` is embedded
+//! as the default; its header documents every field), and where each one starts.
 use std::path::Path;
 
 use anyhow::{Context, bail};
@@ -8,7 +8,7 @@ use serde::Deserialize;
 
 /// The embedded default object file.
 pub const BUILTIN_TOML: &str = include_str!("../../data/objects.toml");
-/// The objects training uses (SPEC §4).
+/// The objects training uses (docs/method.md §6.8).
 pub const TRAINING: [&str; 2] = ["Cuboid0", "Sphere2"];
 
 /// An object's shape with its full extents in metres.

@@ -1,12 +1,12 @@
 //! The hand in rapier3d, simulated in the hand's own frame: the five palm pieces (the
 //! carpals and the four metacarpals) are fixed bodies, and five multibody chains hang from
 //! them (the thumb from the carpals, each finger from its metacarpal). The base trajectory
-//! of SPEC §4 moves the *world* instead: the floor is a kinematic body sliding by −h(t), and
-//! the base's acceleration enters every dynamic body as the inertial term of a translating
+//! (docs/method.md §6.6) moves the *world* instead: the floor is a kinematic body sliding by −h(t),
+//! and the base's acceleration enters every dynamic body as the inertial term of a translating
 //! frame (gravity g − ḧ). Every reading at the [`World`] interface (object height, poses)
 //! is put back into the world frame by adding h(t).
 //!
-//! Why this shape (measured on this hand, see `notes/toolchains.md` and docs/training.md):
+//! Why this shape (measured on this hand, see docs/training.md, "The simulated hand"):
 //! one multibody per finger keeps each reduced-coordinate mass matrix at 3–4 DOF (one
 //! 16-DOF tree is 2.4× slower); impulse joints let fingers come apart under load; a
 //! kinematic multibody root cannot be moved in rapier 0.36.1 (its pose is overwritten every
@@ -414,7 +414,7 @@ impl HandWorld {
         let mut touch = [false; TOUCH_COUNT];
         let mut rays = [0.0; TOUCH_COUNT];
         let mut object_touched = false;
-        // Eq. 3's rays see the object only (SPEC §3 reading, docs/training.md): they
+        // Eq. 3's rays see the object only (docs/method.md, "Sensors"): they
         // measure reaching the object. Counting the floor made a half-open hand pointing
         // at the floor the best opening posture (θsum ≈ 470°, never released).
         let query = self.world.broad_phase.as_query_pipeline(

@@ -57,7 +57,7 @@ pub struct Trace {
 }
 
 impl Trace {
-    /// The success rule of SPEC §7 on this trace.
+    /// The success rule (docs/method.md §6.12) on this trace.
     pub fn outcome(&self) -> Outcome {
         judge(self)
     }
@@ -152,7 +152,8 @@ pub fn run_episode<W: World + ?Sized>(
     Ok(Episode { fitness, trace })
 }
 
-/// The firmware's per-tick target step at the trainer's control period (SPEC §4: 10 ms).
+/// The firmware's per-tick target step at the trainer's control period (10 ms,
+/// docs/method.md §6.1).
 pub fn target_step_limit() -> u16 {
     let period_us = (f64::from(CONTROL_STEP_S) * 1e6).round() as u32;
     step_per_tick(MAX_TARGET_RATE_CDEG_PER_S, period_us)
@@ -179,8 +180,8 @@ pub struct Fitness {
     pub env2: Vec<f64>,
 }
 
-/// The fitness of one individual per generation (SPEC §5–§6): one environment-1 episode on
-/// `env1_emg` (sequence 1) in `env1_world`, and one environment-2 episode on `env2_emg`
+/// The fitness of one individual per generation (docs/method.md §4.4, §6.9): one environment-1
+/// episode on `env1_emg` (sequence 1) in `env1_world`, and one environment-2 episode on `env2_emg`
 /// (sequence 2) per world of `env2_worlds` (one per training object). Every world is reset
 /// before its episode.
 pub fn individual_fitness<W: ResetWorld>(

@@ -1,4 +1,4 @@
-//! The fitness terms of SPEC §5 (paper Eq. 10–13), pure functions of one step.
+//! The fitness terms of paper Eq. 10–13 (docs/method.md §4.4), pure functions of one step.
 //!
 //! `T(s) = tanh((s − θgrasp)/ωθ)`, `A = T(θmax)`, `B = T(0)`, `s` = θsum, the sum of the
 //! current joint angles in degrees. Heights are metres (the object's centre above the
@@ -6,7 +6,7 @@
 use crate::emg_data::Motion;
 use crate::episode::world::Sensors;
 
-/// θmax: the sum of the joints' maxima (SPEC §3: 1440°).
+/// θmax: the sum of the joints' maxima (docs/method.md §5: 1440°).
 pub const THETA_MAX_DEG: f64 = 1440.0;
 /// θgrasp: the sum of the grasp posture's target angles.
 pub const THETA_GRASP_DEG: f64 = 720.0;
@@ -59,7 +59,7 @@ pub fn f2_2(motion: Motion, height_m: f64, touch_count: f64, ray_sum: f64) -> f6
     HEIGHT_WEIGHT_PER_M * height_m + touch + ray_sum
 }
 
-/// f2 = f2-1 + f2-2 (Eq. 13; SPEC §5 Decision: the sum of the fitness uses f2, not only
+/// f2 = f2-1 + f2-2 (Eq. 13; docs/method.md §6.9: the sum of the fitness uses f2, not only
 /// the f2-1 printed in Eq. 15).
 pub fn f2(
     motion: Motion,

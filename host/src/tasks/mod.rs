@@ -1,12 +1,12 @@
-//! The paper's tasks (SPEC §4–§5, §7): fitness terms, the base trajectory, the episode
-//! runner over any [`World`](crate::episode::world::World), an individual's fitness, and
-//! the success rule.
+//! The paper's tasks (docs/method.md §4.4, §6.6, §6.9, §6.12): fitness terms, the base trajectory,
+//! the episode runner over any [`World`](crate::episode::world::World), an individual's fitness,
+//! and the success rule.
 //!
 //! - **Environment 1** (open/close learning): no object, EMG sequence 1, the base held at
 //!   the start pose ([`trajectory::ENV1_BASE_HEIGHT_M`]), per step f1 (Eq. 10).
 //! - **Environment 2** (pickup, Cuboid0 and Sphere2 in training): EMG sequence 2, the base
-//!   trajectory of SPEC §4 ([`trajectory::base_height_m`]), per step
-//!   f2 = f2-1 + f2-2 (Eq. 11–13, SPEC §5 Decision).
+//!   trajectory of docs/method.md §6.6 ([`trajectory::base_height_m`]), per step
+//!   f2 = f2-1 + f2-2 (Eq. 11–13, docs/method.md §6.9).
 //! - **Fitness** of an individual per generation: Σ over the steps of the environment-1
 //!   episode of f1 + Σ over training objects Σ over the steps of its environment-2 episode
 //!   of f2 ([`individual_fitness`]).

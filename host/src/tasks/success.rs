@@ -1,4 +1,4 @@
-//! The success rule of SPEC §7 (paper §3.3) as a pure function of a trace.
+//! The success rule of docs/method.md §6.12 (paper §3.3) as a pure function of a trace.
 use super::episode::Trace;
 use super::fitness::theta_sum_deg;
 use crate::episode::world::Sensors;
@@ -7,7 +7,7 @@ use crate::episode::world::Sensors;
 pub const HOLD_STEPS: std::ops::RangeInclusive<u32> = 551..=650;
 /// The step at which the object must have been released.
 pub const RELEASE_STEP: u32 = 1200;
-/// SPEC §7 Decision: "the hand has opened" = joint-angle sum below this (degrees).
+/// docs/method.md §6.12: "the hand has opened" = joint-angle sum below this (degrees).
 pub const RELEASED_MAX_THETA_SUM_DEG: f64 = 360.0;
 
 /// The verdict on one environment-2 episode.
@@ -42,7 +42,7 @@ pub fn released_paper_rule_at(s: &Sensors) -> bool {
     s.object_height_m.is_some() && s.object_on_floor && !s.object_touched
 }
 
-/// The release condition at the last step (SPEC §7 Decision): the paper's rule and the
+/// The release condition at the last step (docs/method.md §6.12): the paper's rule and the
 /// hand has opened.
 pub fn released_at(s: &Sensors) -> bool {
     released_paper_rule_at(s) && theta_sum_deg(s) < RELEASED_MAX_THETA_SUM_DEG

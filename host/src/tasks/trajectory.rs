@@ -1,4 +1,4 @@
-//! The hand base's height above its start pose per step (SPEC §4): the controller never
+//! The hand base's height above its start pose per step (docs/method.md §6.6): the controller never
 //! lifts, the base moves by itself.
 use super::Env;
 
@@ -10,9 +10,9 @@ pub use crate::sim::episode::LIFT_M;
 /// stays), so the hand never moves by itself and no step of the base disturbs the fingers.
 pub const ENV1_BASE_HEIGHT_M: f32 = 0.0;
 
-/// The base height commanded at `step` (1-based). Environment 2 follows SPEC §4's lift,
-/// defined once in [`crate::sim::episode::base_height_m`] (the scripted episode, the
-/// MuJoCo bench and the tasks all use it).
+/// The base height commanded at `step` (1-based). Environment 2 follows the lift of
+/// docs/method.md §6.6, defined once in [`crate::sim::episode::base_height_m`] (the scripted
+/// episode, the MuJoCo bench and the tasks all use it).
 pub fn base_height_m(env: Env, step: usize) -> f32 {
     match env {
         Env::One => ENV1_BASE_HEIGHT_M,

@@ -1,4 +1,5 @@
-//! `myogrip train`: CMA-ES over the fixed-point controller in the rapier hand (SPEC §6).
+//! `myogrip train`: CMA-ES over the fixed-point controller in the rapier hand
+//! (docs/method.md §4.5, §6.10).
 //!
 //! A run is determined by its [`Settings`] (EMG source, dataset, time base, population,
 //! generations, seed, CMA variant, σ0): the same settings give the same model bytes with
@@ -6,8 +7,8 @@
 //! redraws `fitness.png` and writes `checkpoint.bin` atomically, so Ctrl-C or a crash
 //! loses at most the generation in progress and `--resume DIR` continues bit for bit.
 //! At the end the agent is the individual of the final population with the best
-//! environment-2 fitness on the held-out dataset's sequence 2 (SPEC §6), written as
-//! `model.myogrip`, with `summary.json`.
+//! environment-2 fitness on the held-out dataset's sequence 2 (docs/method.md §6.11),
+//! written as `model.myogrip`, with `summary.json`.
 pub mod encoding;
 pub mod outputs;
 pub mod pool;
@@ -37,13 +38,13 @@ pub use pool::FitnessPool;
 pub use source::EmgSource;
 pub use state::TrainState;
 
-/// SPEC §6: λ.
+/// The paper's λ (docs/method.md §5).
 pub const PAPER_POPULATION: usize = 50;
-/// SPEC §6: Ngen for a 3-channel participant.
+/// The paper's Ngen for a 3-channel participant (docs/method.md §5).
 pub const PAPER_GENERATIONS: u64 = 250;
-/// SPEC §6: Ngen for a 2-channel participant (F).
+/// The paper's Ngen for a 2-channel participant (F) (docs/method.md §5).
 pub const PAPER_GENERATIONS_2CH: u64 = 300;
-/// SPEC §6 Decision: σ0.
+/// σ0 (docs/method.md §6.10).
 pub const PAPER_SIGMA0: f64 = 0.5;
 
 /// The file names a run writes into its directory.
@@ -65,11 +66,12 @@ pub struct Settings {
     pub seed: u64,
     pub variant: Variant,
     pub sigma0: f64,
-    /// Hidden neurons (SPEC §2: 30).
+    /// Hidden neurons (the paper: 30).
     pub hidden: u8,
-    /// The network's wiring (SPEC §2: layered).
+    /// The network's wiring (the paper's: layered; docs/method.md §6.5).
     pub wiring: Wiring,
-    /// The statistic that calibrates `iemgmax` on the training dataset (SPEC §1).
+    /// The statistic that calibrates `iemgmax` on the training dataset (docs/method.md §6.4;
+    /// the recipe's choice: docs/training.md).
     pub calibration: CalibrationStatistic,
     /// Whether environment 1 (no object) has the floor under the hand, where the
     /// fingertips' touch sensors fire on it.
@@ -397,7 +399,7 @@ impl Prepared {
     }
 }
 
-/// SPEC §4: the control step in µs (the period a model stores).
+/// The control step in µs (docs/method.md §6.1) (the period a model stores).
 pub fn control_period_us() -> u32 {
     (f64::from(CONTROL_STEP_S) * 1e6).round() as u32
 }

@@ -38,7 +38,7 @@ impl Worlds {
 /// The fitness of one individual, split as the log reports it.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Scored {
-    /// Σ f1 + Σ over objects Σ f2 (SPEC §5), higher is better.
+    /// Σ f1 + Σ over objects Σ f2 (docs/method.md §4.4), higher is better.
     pub total: f64,
     pub env1: f64,
     pub env2: Vec<f64>,
@@ -129,7 +129,7 @@ impl FitnessPool {
     }
 
     /// Σ over the training objects of the environment-2 fitness on the held-out dataset's
-    /// sequence 2: how the final agent is chosen (SPEC §6).
+    /// sequence 2: how the final agent is chosen (docs/method.md §6.11).
     pub fn heldout(&self, population: &[Vec<f64>]) -> anyhow::Result<Vec<f64>> {
         self.map(population, |w, x| {
             let controller = self.controller(x)?;

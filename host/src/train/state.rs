@@ -25,7 +25,7 @@ pub struct TrainState {
 }
 
 impl TrainState {
-    /// A new run: CMA-ES at mean 0 (SPEC §6) over `dims` weights.
+    /// A new run: CMA-ES at mean 0 (docs/method.md §6.10) over `dims` weights.
     pub fn new(settings: Settings, dims: usize) -> anyhow::Result<TrainState> {
         let cma = Cma::new(&vec![0.0; dims], cma_config(&settings))?;
         Ok(TrainState {

@@ -27,7 +27,7 @@ impl core::fmt::Display for CalibrationError {
 
 impl core::error::Error for CalibrationError {}
 
-/// Which statistic of a channel's `iemg_nm` frames becomes its `iemgmax` (SPEC §1).
+/// Which statistic of a channel's `iemg_nm` frames becomes its `iemgmax` (docs/method.md §6.4).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
 pub enum CalibrationStatistic {

@@ -1,5 +1,5 @@
-//! The software high-pass (SPEC §1, Table 1d): a 2nd-order Butterworth biquad designed at
-//! configuration time by the bilinear transform, in fixed point ([`Highpass`]) and f32
+//! The software high-pass (paper Table 1d, docs/method.md §6.4): a 2nd-order Butterworth biquad
+//! designed at configuration time by the bilinear transform, in fixed point ([`Highpass`]) and f32
 //! ([`HighpassF32`]). Formats, the choice of filter and the overflow proof: module docs of
 //! [`crate::emg`].
 
@@ -294,7 +294,7 @@ impl Highpass {
 
     /// Filters one sample (ADC counts) into Q12 counts, saturated to ±[`FILTERED_MAX`].
     ///
-    /// The formula (SPEC §1, module docs of [`crate::emg`]) is
+    /// The formula (module docs of [`crate::emg`]) is
     /// `y = clamp((acc + 2²⁹) >> 30)` with `acc = b0·Σx·2¹² − a1·y1 − a2·y2`. Multiplied by
     /// 4 inside the floor, that is the high word `h` of
     /// `2³¹ + b0·(Σx·2¹⁴) + (−a1)·(4·y1) + (−a2)·(4·y2)`: three 32×32→64 multiply-accumulates

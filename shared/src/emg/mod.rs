@@ -1,5 +1,5 @@
-//! SPEC §1: the iEMG feature chain, streaming, in fixed point with an f32 reference.
-//! SPEC §4: the control-tick sample schedule ([`schedule`]).
+//! The iEMG feature chain (docs/method.md §4.7, §6.4), streaming, in fixed point with an f32
+//! reference, and the control-tick sample schedule ([`schedule`], docs/method.md §6.2).
 //!
 //! # The chain
 //!
@@ -22,7 +22,7 @@
 //!
 //! # Decisions
 //!
-//! - **Windows** (SPEC Decision): exactly TEMG samples, non-overlapping.
+//! - **Windows** (docs/method.md §6.4): exactly TEMG samples, non-overlapping.
 //! - **TEMG range** 1..=[`TEMG_MAX`] (64): the window sum stays far inside `u32`
 //!   (64 · 2²¹ < 2²⁸) and 64 samples already span 24 ms at 2667 Hz.
 //! - **High-pass**: 2nd-order Butterworth by the bilinear transform with pre-warping. A
@@ -86,10 +86,10 @@ pub use iemg::{
 };
 pub use schedule::{ScheduleError, TickSchedule, tick_sample_index};
 
-/// Compile-time maximum of EMG channels (SPEC: 1–8).
+/// Compile-time maximum of EMG channels (a model uses 1–8).
 pub const MAX_CHANNELS: usize = 8;
 
-/// Feature parameters of a model (SPEC §1 Decision): stored with its weights.
+/// Feature parameters of a model (docs/method.md §6.4): stored with its weights.
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
 pub struct FeatureParams {

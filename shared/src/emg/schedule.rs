@@ -1,4 +1,4 @@
-//! The control-tick schedule of SPEC §4, the one definition for trainer, simulator and
+//! The control-tick schedule of docs/method.md §6.2, the one definition for trainer, simulator and
 //! firmware.
 //!
 //! Sample `n` (1-based) is taken at time `n / rate`. Tick `k` (1-based) fires on the first
@@ -11,7 +11,7 @@
 //! [`tick_sample_index`] computes it directly. At 2667.683 Hz and 10 ms a tick falls every
 //! 26.67683 samples on average (26 or 27).
 
-/// The shipped control period, 10 ms (SPEC §4 Decision).
+/// The shipped control period, 10 ms (docs/method.md §6.1).
 pub const DEFAULT_CONTROL_PERIOD_US: u32 = 10_000;
 
 /// `period_us · rate_mhz` units per sample: one sample lasts 10⁹ / rate_mhz µs.

@@ -1,6 +1,6 @@
 //! The model file: everything a device needs to run a trained controller, in one
-//! self-checking blob (SPEC §1, §2, §4 Decisions: feature parameters, control period and
-//! EMG time base travel with the weights).
+//! self-checking blob (docs/method.md §6.13: feature parameters (§6.4), control period
+//! (§6.1) and EMG time base (§6.2) travel with the weights).
 //!
 //! # Byte layout (format version 2)
 //!
@@ -72,12 +72,12 @@ pub const CRC_LEN: usize = 4;
 /// The file checksum: CRC-32/ISO-HDLC (zlib's, `cksum -a crc32b`'s).
 pub const CRC: Crc32 = Crc32::new(&crc::CRC_32_ISO_HDLC);
 
-/// SPEC §4: the 10 ms control step.
+/// docs/method.md §6.1: the 10 ms control step.
 pub const DEFAULT_CONTROL_PERIOD_US: u32 = 10_000;
 /// Shortest accepted control period: faster than 1 kHz gains the joint motors nothing
 /// and, at a 1 kHz recording, would tick more often than samples arrive.
 pub const MIN_CONTROL_PERIOD_US: u32 = 1_000;
-/// Longest accepted control period: at 100 ms the motor law (SPEC Eq. 20, ωv = 2 s⁻¹)
+/// Longest accepted control period: at 100 ms the motor law (Eq. 20, ωv = 2 s⁻¹)
 /// already moves a fifth of the way per tick; slower than that is no longer control.
 pub const MAX_CONTROL_PERIOD_US: u32 = 100_000;
 
@@ -98,7 +98,7 @@ pub const MAX_BODY_BYTES: usize = MAX_BODY_OVERHEAD + MAX_WEIGHT_BYTES;
 /// Upper bound of a valid model file's length (12 336 bytes).
 pub const MAX_MODEL_BYTES: usize = HEADER_LEN + MAX_BODY_BYTES + CRC_LEN;
 
-/// Which EMG clock the model was trained against (SPEC §4 Decision).
+/// Which EMG clock the model was trained against (docs/method.md §6.2).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
 pub enum TimeBase {
@@ -134,7 +134,7 @@ impl JointTable {
 pub struct Model<'a> {
     pub topology: Topology,
     pub features: FeatureParams,
-    /// Control tick period in µs (SPEC §4).
+    /// Control tick period in µs (docs/method.md §6.1).
     pub control_period_us: u32,
     pub time_base: TimeBase,
     pub joints: JointTable,

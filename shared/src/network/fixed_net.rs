@@ -1,4 +1,4 @@
-//! The fixed-point network that ships (SPEC §2, Eq. 4 with τ = 1).
+//! The fixed-point network that ships (Eq. 4 with τ = 1, docs/method.md §4.2).
 
 use super::error::{Layer, NetworkError, check_len, check_shift};
 use super::tanh::tanh_act;

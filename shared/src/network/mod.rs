@@ -1,4 +1,5 @@
-//! SPEC §2: the recurrent controller, fixed point plus an f32 reference, and Eq. 19.
+//! The recurrent controller (docs/method.md §4.2, §6.5), fixed point plus an f32 reference,
+//! and Eq. 19.
 //!
 //! Eq. 4 with τ = 1: `y_i(t) = tanh(y_i(t-1) + Σ_j w_ij y_j)`. Every neuron adds its own
 //! previous state. In the paper's layered network ([`Wiring::Layered`]) a hidden neuron
@@ -99,7 +100,7 @@ pub const MAX_INPUTS: usize = MAX_CHANNELS + TOUCH_COUNT;
 pub const MAX_HIDDEN: usize = 64;
 pub const MAX_OUTPUTS: usize = JOINT_COUNT;
 
-/// Which connections a network has besides its layers' feed-forward weights (SPEC §2).
+/// Which connections a network has besides its layers' feed-forward weights (docs/method.md §6.5).
 ///
 /// Every hidden and output neuron always adds its own previous state with weight 1
 /// (Eq. 4). The wirings differ in what else a neuron sums:
@@ -163,7 +164,7 @@ pub struct Topology {
 }
 
 impl Topology {
-    /// SPEC §2, the paper's network: 3 EMG + 5 touch inputs, 30 hidden, 16 outputs,
+    /// The paper's network (docs/method.md §6.5): 3 EMG + 5 touch inputs, 30 hidden, 16 outputs,
     /// layered (720 weights).
     pub const PAPER: Topology = Topology {
         inputs: 8,

@@ -1,4 +1,4 @@
-//! Joint targets from network outputs, SPEC §2 Eq. 19 with θmin (SPEC Decision):
+//! Joint targets from network outputs, Eq. 19 with θmin (docs/method.md §4.6, §6.5):
 //! `θ = θmin + (0.5·y + 0.5)(θmax − θmin)`.
 
 use crate::fixed::ACT_ONE;

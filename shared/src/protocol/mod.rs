@@ -30,7 +30,7 @@
 //! | `0x602`       | TransferEnd                    | Flasher    | 8   | request        |
 //! | `0x603`       | TransferAbortFromFlasher       | Flasher    | 8   | on abort       |
 //!
-//! A tick is the model's control period (10 ms by default, SPEC §4). Two senders never
+//! A tick is the model's control period (10 ms by default, docs/method.md §6.1). Two senders never
 //! share an ID (an abort has one ID per side), as arbitration requires.
 //!
 //! # Layouts (byte offsets)

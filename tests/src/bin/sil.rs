@@ -376,8 +376,8 @@ fn pickup(ctx: &Ctx, object: &str) -> Result<()> {
     if let Some(d) = diff {
         bail!("the SIL episode differs from the trainer's: {d}");
     }
-    // SPEC §7's success rule: held off the floor through steps 551–650 and released by
-    // step 1200 (on the floor, untouched, the hand open below 360°).
+    // The success rule (docs/method.md §6.12): held off the floor through steps 551–650 and
+    // released by step 1200 (on the floor, untouched, the hand open below 360°).
     ensure!(o.success, "{object}: the pickup did not succeed: {o:?}");
     Ok(())
 }

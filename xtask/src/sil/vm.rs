@@ -1,7 +1,7 @@
 //! The vcan VM: Debian's x86-64 kernel with the CAN modules, a busybox initramfs holding one
 //! test binary, booted under `qemu-system-x86_64` (TCG).
 //!
-//! Facts behind it (`shared/notes/toolchains.md`): the machine's own kernel has no CAN, and
+//! Facts behind it (measured on the build machine): the machine's own kernel has no CAN, and
 //! its `/dev/kvm` is a software hypervisor under which stock kernels crawl, so TCG is the
 //! default (`MYOGRIP_VM_ACCEL=kvm` opts in). Installing Debian's `qemu-system-x86` would
 //! remove the machine's `qemu-utils`, so it is unpacked (with `qemu-system-common`, `-data`

@@ -7,7 +7,7 @@
 //! TIM2 (32-bit) counts the 90 MHz APB1 timer clock with prescaler 1 and period
 //! [`TIMER_PERIOD_TICKS`] = round(90 000 000 / 2667.683) = 33 737 (ARR = 33 736); its
 //! update event is TRGO, which starts the injected group on its rising edge. Achieved
-//! rate: 90 000 000 / 33 737 = 2667.6942 Hz, +0.0112 Hz = +4.2 ppm from SPEC §1's
+//! rate: 90 000 000 / 33 737 = 2667.6942 Hz, +0.0112 Hz = +4.2 ppm from the paper's
 //! 2667.683 Hz — below the clock source's own tolerance (a crystal is tens of ppm). The
 //! controller counts samples, not time, so this error is a 4.2 ppm frequency scale of
 //! the signal, never a drift of the schedule.
@@ -21,7 +21,7 @@
 //! cycles = 21.9 µs per channel, 65.6 µs for the group: well inside the 374.9 µs period.
 //! The injected group needs no DMA: each result has its own data register.
 //!
-//! The front end (notch + band-pass, SPEC §1) must centre 0 V of EMG on VDDA/2 and map
+//! The front end (notch + band-pass, docs/method.md §8) must centre 0 V of EMG on VDDA/2 and map
 //! ±2.5 V onto 0..3.3 V; [`to_emg`] then maps the 12-bit code onto the 14-bit signed
 //! range the controller expects.
 use core::cell::RefCell;
@@ -38,7 +38,7 @@ use stm32f4xx_hal::{
 use super::clocks::TIMCLK1_HZ;
 use crate::controller::ports::EmgAdc;
 
-/// SPEC §1 sampling rate in mHz.
+/// The paper's sampling rate in mHz (docs/method.md §5).
 pub const TARGET_RATE_MILLIHZ: u64 = 2_667_683;
 /// TIM2 counts per sample: the integer nearest TIMCLK1 / rate.
 pub const TIMER_PERIOD_TICKS: u32 =

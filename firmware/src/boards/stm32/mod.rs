@@ -2,7 +2,7 @@
 //! bxCAN) on a Nucleo-F446RE, through `stm32f4xx-hal` 0.23 and `bxcan` 0.8.
 //!
 //! Each module implements one controller port on the hardware:
-//! - [`adc`]: TIM2 → ADC1 injected group at 2667.694 Hz (SPEC's 2667.683 Hz, +4.2 ppm),
+//! - [`adc`]: TIM2 → ADC1 injected group at 2667.694 Hz (the paper's 2667.683 Hz, +4.2 ppm),
 //!   3 channels, interrupt → ring → [`EmgAdc`](crate::controller::ports::EmgAdc);
 //! - [`can`]: bxCAN1 at 1 Mbit/s, sample point 86.7 %, `embedded_can::nb::Can` + bus-off;
 //! - [`flash`]: the A/B model slots in flash sectors 6 and 7 (NorFlash), flash map there;
