@@ -51,10 +51,12 @@ pub struct TrainArgs {
     #[arg(long, value_parser = parse_wiring)]
     pub wiring: Option<Wiring>,
     /// The statistic of the training dataset's iEMG frames that calibrates `iemgmax`:
-    /// `max` (the loudest frame, Eq. 25 literally) or a percentile such as `p95`.
+    /// `max` (the loudest frame, Eq. 25 literally) or a percentile such as `p95` (the
+    /// recipe's default, docs/training.md).
     #[arg(long, value_parser = parse_calibration)]
     pub calibration: Option<CalibrationStatistic>,
-    /// Environment 1 (open/close, no object) with or without the floor under the hand.
+    /// Environment 1 (open/close, no object) with or without the floor under the hand (the
+    /// recipe's default: off).
     #[arg(long, value_enum)]
     pub env1_floor: Option<OnOff>,
     /// Let the CMA-ES mean compete with the final population for the agent (`on` when
@@ -73,7 +75,7 @@ pub struct TrainArgs {
     /// Scale of the EMG-input weights in CMA-ES's coordinates (docs/training.md).
     #[arg(long)]
     pub emg_weight_scale: Option<f64>,
-    /// `quick`: a short run (a few minutes on 2 cores) that still lifts both objects.
+    /// `quick`: λ 24 and 80 generations of the same recipe, a few minutes on 2 cores.
     #[arg(long, value_enum)]
     pub preset: Option<Preset>,
     /// Output directory (model.myogrip, log.csv, fitness.png, checkpoint.bin, summary.json).
