@@ -15,7 +15,7 @@ use myogrip_firmware::{ensure, ensure_eq, ensure_ok};
 use myogrip_shared::model::{Model, ModelError, TimeBase};
 use myogrip_shared::network::{QuantWeights, Topology};
 use myogrip_shared::protocol::{
-    AbortReason, FaultReason, Message, ModelSlot, NodeState, TransferAbort, decode, image_crc32,
+    AbortReason, FaultReason, Message, ModelSlot, NodeState, decode, image_crc32,
 };
 
 const VECTOR_MODEL: &[u8] = include_bytes!("../../../shared/vectors/model.myogrip");
