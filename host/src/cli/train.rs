@@ -13,6 +13,7 @@ use myogrip_shared::network::Wiring;
 
 use crate::cli::emg_args::EmgArgs;
 use crate::cmaes::Variant;
+use crate::train::outputs::parse_calibration;
 use crate::train::{Ending, LogRow, MODEL_FILE, Progress, Run, SUMMARY_FILE, Scale, Settings};
 
 #[derive(Args, Debug)]
@@ -180,25 +181,6 @@ pub fn settings(args: &TrainArgs) -> anyhow::Result<Settings> {
     Ok(s)
 }
 
-/// `--calibration max|pN` (N a percentage with at most one decimal, 0.1..=100).
-pub fn parse_calibration(text: &str) -> Result<CalibrationStatistic, String> {
-    if text == "max" {
-        return Ok(CalibrationStatistic::Max);
-    }
-    let bad = || format!("calibration {text:?}: `max` or a percentile `p0.1`..`p100`");
-    let percent: f64 = text
-        .strip_prefix('p')
-        .and_then(|p| p.parse().ok())
-        .ok_or_else(bad)?;
-    let per_mille = (percent * 10.0).round();
-    if (per_mille - percent * 10.0).abs() > 1e-9 || !(1.0..=1000.0).contains(&per_mille) {
-        return Err(bad());
-    }
-    Ok(CalibrationStatistic::Percentile {
-        per_mille: per_mille as u16,
-    })
-}
-
 /// `--wiring NAME`.
 pub fn parse_wiring(name: &str) -> Result<Wiring, String> {
     Wiring::from_name(name).ok_or_else(|| {
@@ -337,27 +319,6 @@ impl Progress for Bar {
     fn finish(&mut self) {
         if let Some(bar) = self.bar.take() {
             bar.finish();
-        }
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use crate::train::outputs::calibration_name;
-
-    #[test]
-    fn calibration_spellings_round_trip() {
-        for text in ["max", "p95", "p99.5", "p0.1", "p100"] {
-            let c = parse_calibration(text).unwrap();
-            assert_eq!(calibration_name(c), text);
-        }
-        assert_eq!(
-            parse_calibration("p95").unwrap(),
-            CalibrationStatistic::Percentile { per_mille: 950 }
-        );
-        for bad in ["p0", "p100.1", "p95.55", "95", "pmax", ""] {
-            assert!(parse_calibration(bad).is_err(), "{bad:?} accepted");
         }
     }
 }

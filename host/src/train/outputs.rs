@@ -131,6 +131,26 @@ pub fn calibration_name(c: CalibrationStatistic) -> String {
     }
 }
 
+/// Reads [`calibration_name`]'s spelling (`--calibration max|pN`, N a percentage with at
+/// most one decimal, 0.1..=100).
+pub fn parse_calibration(text: &str) -> Result<CalibrationStatistic, String> {
+    if text == "max" {
+        return Ok(CalibrationStatistic::Max);
+    }
+    let bad = || format!("calibration {text:?}: `max` or a percentile `p0.1`..`p100`");
+    let percent: f64 = text
+        .strip_prefix('p')
+        .and_then(|p| p.parse().ok())
+        .ok_or_else(bad)?;
+    let per_mille = (percent * 10.0).round();
+    if (per_mille - percent * 10.0).abs() > 1e-9 || !(1.0..=1000.0).contains(&per_mille) {
+        return Err(bad());
+    }
+    Ok(CalibrationStatistic::Percentile {
+        per_mille: per_mille as u16,
+    })
+}
+
 /// `summary.json`.
 #[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct Summary {
@@ -324,4 +344,24 @@ pub fn plot(path: &Path, rows: &[LogRow]) -> anyhow::Result<()> {
     }
     std::fs::rename(&tmp, path).with_context(|| format!("renaming to {}", path.display()))?;
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn calibration_spellings_round_trip() {
+        for text in ["max", "p95", "p99.5", "p0.1", "p100"] {
+            let c = parse_calibration(text).unwrap();
+            assert_eq!(calibration_name(c), text);
+        }
+        assert_eq!(
+            parse_calibration("p95").unwrap(),
+            CalibrationStatistic::Percentile { per_mille: 950 }
+        );
+        for bad in ["p0", "p100.1", "p95.55", "95", "pmax", ""] {
+            assert!(parse_calibration(bad).is_err(), "{bad:?} accepted");
+        }
+    }
 }
