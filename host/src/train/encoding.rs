@@ -3,11 +3,12 @@
 //! Scaling variables is CMA-ES's way of stating prior knowledge about their ranges (an
 //! initial covariance `diag(s²)`; Hansen, "The CMA Evolution Strategy: A Tutorial", on
 //! encoding variables so that one σ suits all). `s = 1` everywhere is the paper's isotropic
-//! start (docs/method.md §6.10: mean 0, σ0 = 0.5). The one scale offered is for the weights from
-//! the EMG inputs into the hidden layer: the features of a contraction and of rest differ by only
-//! ~0.3–0.4 of their [-1, 1] range after calibration, while each hidden neuron also sums
-//! 30 recurrent states and 5 touch inputs of full range, so with equal scales a random
-//! network hardly reacts to the EMG at all.
+//! start (docs/method.md §6.10: mean 0, σ0 = 0.5). The one scale offered is for the
+//! weights from the EMG inputs into the hidden layer: with `iemgmax` on the loudest frame,
+//! the features of a contraction and of rest differ by only ~0.3–0.4 of their [-1, 1]
+//! range, while a hidden neuron also sums 5 touch inputs of full range (and, in the full
+//! wiring, 30 recurrent states), so with equal scales a random network hardly reacts to
+//! the EMG. The recipe's p95 calibration (docs/training.md) does the same job without it.
 use myogrip_shared::network::Topology;
 
 #[derive(Clone, Debug, PartialEq)]
