@@ -2,7 +2,7 @@
 use std::process::Command;
 use std::time::Instant;
 
-use anyhow::{Context, Result};
+use anyhow::Result;
 
 use crate::{fw, nostd, setup, sh, sil};
 
@@ -12,21 +12,36 @@ fn cargo() -> Command {
     cmd
 }
 
+/// One step's outcome: its name, how long it took, and its error if it failed.
+struct StepResult {
+    name: &'static str,
+    secs: f64,
+    error: Option<String>,
+}
+
+/// Runs every step, even after one fails (a clippy warning should not hide a failing
+/// test), then reports all failures together and fails if there was any.
 pub fn run() -> Result<()> {
     let started = Instant::now();
-    let mut timings = Vec::new();
-    let mut step = |name: &'static str, f: &mut dyn FnMut() -> Result<()>| -> Result<()> {
+    let mut results: Vec<StepResult> = Vec::new();
+    let mut step = |name: &'static str, f: &mut dyn FnMut() -> Result<()>| {
         println!("\n=== ci: {name} ===");
         let t = Instant::now();
-        f().with_context(|| format!("ci step `{name}` failed"))?;
-        timings.push((name, t.elapsed().as_secs_f64()));
-        Ok(())
+        let error = f().err().map(|err| format!("{err:#}"));
+        if let Some(err) = &error {
+            println!("=== ci: {name} FAILED: {err} ===");
+        }
+        results.push(StepResult {
+            name,
+            secs: t.elapsed().as_secs_f64(),
+            error,
+        });
     };
     warn_if_disk_is_short();
-    step("setup", &mut setup::run)?;
+    step("setup", &mut setup::run);
     step("fmt", &mut || {
         sh::run(cargo().args(["fmt", "--all", "--check"]))
-    })?;
+    });
     step("clippy", &mut || {
         sh::run(cargo().args([
             "clippy",
@@ -36,24 +51,47 @@ pub fn run() -> Result<()> {
             "-D",
             "warnings",
         ]))
-    })?;
+    });
     step("test", &mut || {
         sh::run(cargo().args(["test", "--workspace"]))
-    })?;
-    step("build-nostd", &mut || nostd::run().map(|_| ()))?;
+    });
+    step("build-nostd", &mut || nostd::run().map(|_| ()));
     for board in fw::BOARDS {
-        step(board.ci_step, &mut || fw::build(board, true).map(|_| ()))?;
+        step(board.ci_step, &mut || fw::build(board, true).map(|_| ()));
     }
-    step("fw-test", &mut || fw::run(&["test".to_owned()]))?;
-    step("sil", &mut || sil::run(&[]))?;
-    println!(
-        "\n=== ci: all steps passed in {:.0} s ===",
-        started.elapsed().as_secs_f64()
-    );
-    for (name, secs) in &timings {
-        println!("  {name:<12} {secs:>6.1} s");
+    step("fw-test", &mut || fw::run(&["test".to_owned()]));
+    step("fw-bench", &mut || fw::run(&["bench".to_owned()]));
+    step("sil", &mut || sil::run(&[]));
+    report(&results, started.elapsed().as_secs_f64())
+}
+
+/// The timing table, then every failed step with its error.
+fn report(results: &[StepResult], total_secs: f64) -> Result<()> {
+    let failed: Vec<&StepResult> = results.iter().filter(|r| r.error.is_some()).collect();
+    if failed.is_empty() {
+        println!(
+            "\n=== ci: all {} steps passed in {total_secs:.0} s ===",
+            results.len()
+        );
+    } else {
+        println!(
+            "\n=== ci: {} of {} steps failed ({total_secs:.0} s) ===",
+            failed.len(),
+            results.len()
+        );
     }
-    Ok(())
+    for r in results {
+        let mark = if r.error.is_some() { "FAILED" } else { "ok" };
+        println!("  {:<12} {:>6.1} s  {mark}", r.name, r.secs);
+    }
+    if failed.is_empty() {
+        return Ok(());
+    }
+    let list: Vec<String> = failed
+        .iter()
+        .map(|r| format!("- {}: {}", r.name, r.error.as_deref().unwrap_or_default()))
+        .collect();
+    anyhow::bail!("{} ci step(s) failed:\n{}", failed.len(), list.join("\n"))
 }
 
 /// What a clean clone's CI run leaves in its `target/`: 9.8-11 GiB over six runs on this
@@ -98,6 +136,34 @@ fn free_gib(dir: &std::path::Path) -> Option<f64> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    fn result(name: &'static str, error: Option<&str>) -> StepResult {
+        StepResult {
+            name,
+            secs: 1.0,
+            error: error.map(str::to_owned),
+        }
+    }
+
+    #[test]
+    fn every_failed_step_is_reported_together() {
+        let results = [
+            result("fmt", None),
+            result("clippy", Some("1 warning")),
+            result("test", None),
+            result("fw-bench", Some("tick_instructions 4100 > budget 4000")),
+        ];
+        let err = report(&results, 4.0).unwrap_err().to_string();
+        assert!(err.starts_with("2 ci step(s) failed"), "{err}");
+        assert!(err.contains("- clippy: 1 warning"), "{err}");
+        assert!(err.contains("- fw-bench: tick_instructions 4100"), "{err}");
+        assert!(!err.contains("- test"), "{err}");
+    }
+
+    #[test]
+    fn a_run_without_failures_passes() {
+        report(&[result("fmt", None), result("test", None)], 2.0).unwrap();
+    }
 
     #[test]
     fn free_space_is_read_from_df() {

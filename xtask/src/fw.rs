@@ -26,7 +26,8 @@ usage: cargo xtask fw <command>
 commands:
   build [--board qemu|stm32] [--release]   build the board's firmware (default: qemu)
   test                                     on-target tests under QEMU mps2-an386
-  bench                                    instruction counts + flash/RAM, one JSON line
+  bench [--budget NAME=VALUE]...           instruction counts + flash/RAM, one JSON line;
+                                           fails over a budget
 ";
 
 /// A board: its Cargo feature (which selects its binaries).
@@ -86,7 +87,7 @@ pub fn run(args: &[String]) -> Result<()> {
             build(board, release).map(|_| ())
         }
         Some("test") => test(),
-        Some("bench") => bench::run(),
+        Some("bench") => bench::run(&args[1..]),
         Some("-h" | "--help" | "help") => {
             print!("{USAGE}");
             Ok(())

@@ -18,7 +18,8 @@ usage: cargo xtask <command>
 commands:
   setup         install what is missing (Debian's Rust for Cortex-M, QEMU for Arm, the vcan VM), idempotent
   build-nostd   build myogrip-shared for thumbv7em-none-eabihf and print its .text size
-  ci            everything CI checks: setup, fmt, clippy, tests, build-nostd, fw, sil
+  ci            everything CI checks (setup, fmt, clippy, tests, build-nostd, fw build, fw test,
+                fw bench against its budgets, sil); runs every step, reports all failures
   fw            firmware: `fw build [--board qemu|stm32] [--release]`, `fw test` (QEMU), `fw bench`
   sil           SIL tests over vcan0, each test binary in its own boot of the vcan VM
   demo          the main job: real EMG -> features -> calibrated model -> test vectors

@@ -16,7 +16,9 @@
 //!   flash inside it, which is flash on a real board) + the deepest stack the measured
 //!   calls and polls used.
 //!
-//! Details (means, the parts alone) go to stderr.
+//! Details (means, the parts alone) go to stderr. The same line is written to
+//! `target/fw/bench.json`. The command fails when a number exceeds its budget
+//! ([`BUDGETS`]; `--budget NAME=VALUE` overrides one, to try the check).
 use std::collections::BTreeMap;
 use std::time::Duration;
 
@@ -41,7 +43,96 @@ const PARTS: &[(u8, &str)] = &[
 ];
 const EMPTY: u8 = 6;
 
-pub fn run() -> Result<()> {
+/// The firmware's budgets, one per JSON field: the tick must fit 4000 instructions (the
+/// 10 ms control period's share of the MCU the product reserves for the controller), a
+/// sample without a tick 150, the image 64 KiB of flash and the controller 16 KiB of RAM
+/// (the product's part budget; firmware/README.md).
+pub const BUDGETS: [(&str, u64); 4] = [
+    ("sample_instructions", 150),
+    ("tick_instructions", 4000),
+    ("flash_bytes", 65536),
+    ("ram_bytes", 16384),
+];
+
+/// One bench run's numbers, in [`BUDGETS`]' order.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Measured {
+    pub sample_instructions: u64,
+    pub tick_instructions: u64,
+    pub flash_bytes: u64,
+    pub ram_bytes: u64,
+}
+
+impl Measured {
+    fn fields(&self) -> [(&'static str, u64); 4] {
+        [
+            ("sample_instructions", self.sample_instructions),
+            ("tick_instructions", self.tick_instructions),
+            ("flash_bytes", self.flash_bytes),
+            ("ram_bytes", self.ram_bytes),
+        ]
+    }
+
+    /// The JSON line `fw bench` prints.
+    pub fn json(&self) -> String {
+        let body: Vec<String> = self
+            .fields()
+            .iter()
+            .map(|(name, value)| format!("\"{name}\":{value}"))
+            .collect();
+        format!("{{{}}}", body.join(","))
+    }
+}
+
+/// `--budget NAME=VALUE` flags applied over [`BUDGETS`].
+pub fn budgets_from_args(args: &[String]) -> Result<Vec<(&'static str, u64)>> {
+    let mut budgets = BUDGETS.to_vec();
+    let mut it = args.iter();
+    while let Some(arg) = it.next() {
+        if arg != "--budget" {
+            bail!("unknown fw bench argument `{arg}` (expected `--budget NAME=VALUE`)");
+        }
+        let setting = it.next().context("`--budget` needs NAME=VALUE")?;
+        let (name, value) = setting
+            .split_once('=')
+            .with_context(|| format!("`--budget {setting}`: expected NAME=VALUE"))?;
+        let value: u64 = value
+            .parse()
+            .with_context(|| format!("`--budget {setting}`: VALUE is not a whole number"))?;
+        let slot = budgets
+            .iter_mut()
+            .find(|(known, _)| *known == name)
+            .with_context(|| {
+                let names: Vec<&str> = BUDGETS.iter().map(|(n, _)| *n).collect();
+                format!(
+                    "`--budget {setting}`: no budget `{name}` (one of {})",
+                    names.join(", ")
+                )
+            })?;
+        slot.1 = value;
+    }
+    Ok(budgets)
+}
+
+/// Every number over its budget, each with both values; `Ok` when all fit.
+pub fn check_budgets(measured: &Measured, budgets: &[(&str, u64)]) -> Result<()> {
+    let over: Vec<String> = measured
+        .fields()
+        .iter()
+        .filter_map(|&(name, value)| {
+            let (_, budget) = budgets.iter().find(|(n, _)| *n == name)?;
+            (value > *budget).then(|| format!("{name} {value} > budget {budget}"))
+        })
+        .collect();
+    if over.is_empty() {
+        Ok(())
+    } else {
+        bail!("fw bench: over budget: {}", over.join("; "))
+    }
+}
+
+pub fn run(args: &[String]) -> Result<()> {
+    let budgets = budgets_from_args(args)?;
     let dir = build(board("qemu")?, true)?;
     let bench = dir.join("qemu_bench");
     let start = size::symbol_address(&bench, START)?.with_context(|| format!("no {START}"))?;
@@ -119,15 +210,23 @@ pub fn run() -> Result<()> {
         sizes.simulated_flash,
         sizes.stack_peak
     );
+    let budget_text: Vec<String> = budgets.iter().map(|(n, b)| format!("{n} <= {b}")).collect();
     eprintln!(
-        "fw bench: targets: tick <= 4000, sample <= 150, flash <= 65536, RAM <= 16384 \
-         (markers' own {overhead} instructions subtracted)"
+        "fw bench: budgets: {} (markers' own {overhead} instructions subtracted)",
+        budget_text.join(", ")
     );
-    println!(
-        "{{\"sample_instructions\":{sample},\"tick_instructions\":{tick},\"flash_bytes\":{},\"ram_bytes\":{ram}}}",
-        image.flash
-    );
-    Ok(())
+    let measured = Measured {
+        sample_instructions: sample,
+        tick_instructions: tick,
+        flash_bytes: image.flash,
+        ram_bytes: ram,
+    };
+    let line = measured.json();
+    println!("{line}");
+    let json_path = super::target_dir().join("bench.json");
+    std::fs::write(&json_path, format!("{line}\n"))
+        .with_context(|| format!("writing {}", json_path.display()))?;
+    check_budgets(&measured, &budgets)
 }
 
 /// Instructions between each execution of `start` and the next of `end` in a
@@ -226,6 +325,72 @@ Trace 0: 0x1 [00800408/00000300/00000110/ff000201] myogrip_bench_end
         assert_eq!(
             (s.controller, s.simulated_flash, s.stack_peak),
             (100, 40, 8)
+        );
+    }
+
+    fn measured() -> Measured {
+        Measured {
+            sample_instructions: 134,
+            tick_instructions: 3839,
+            flash_bytes: 64380,
+            ram_bytes: 14168,
+        }
+    }
+
+    fn args(list: &[&str]) -> Vec<String> {
+        list.iter().map(|s| (*s).to_owned()).collect()
+    }
+
+    #[test]
+    fn numbers_within_their_budgets_pass() {
+        check_budgets(&measured(), &BUDGETS).unwrap();
+    }
+
+    #[test]
+    fn a_lowered_budget_fails_and_names_the_number() {
+        let budgets = budgets_from_args(&args(&["--budget", "tick_instructions=3000"])).unwrap();
+        let err = check_budgets(&measured(), &budgets)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            err.contains("tick_instructions 3839 > budget 3000"),
+            "{err}"
+        );
+        assert!(!err.contains("ram_bytes"), "{err}");
+    }
+
+    #[test]
+    fn every_number_over_budget_is_reported_together() {
+        let budgets = budgets_from_args(&args(&[
+            "--budget",
+            "sample_instructions=100",
+            "--budget",
+            "ram_bytes=1",
+        ]))
+        .unwrap();
+        let err = check_budgets(&measured(), &budgets)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            err.contains("sample_instructions 134 > budget 100"),
+            "{err}"
+        );
+        assert!(err.contains("ram_bytes 14168 > budget 1"), "{err}");
+    }
+
+    #[test]
+    fn an_unknown_budget_or_value_is_refused() {
+        assert!(budgets_from_args(&args(&["--budget", "ticks=1"])).is_err());
+        assert!(budgets_from_args(&args(&["--budget", "ram_bytes=lots"])).is_err());
+        assert!(budgets_from_args(&args(&["--budget"])).is_err());
+        assert!(budgets_from_args(&args(&["--fast"])).is_err());
+    }
+
+    #[test]
+    fn the_json_line_keeps_its_field_order() {
+        assert_eq!(
+            measured().json(),
+            "{\"sample_instructions\":134,\"tick_instructions\":3839,\"flash_bytes\":64380,\"ram_bytes\":14168}"
         );
     }
 }
