@@ -5,12 +5,16 @@
 use std::time::Duration;
 
 use anyhow::{Context, Result, anyhow};
-use myogrip_host::can_link::MemoryBus;
+use myogrip_host::can_link::{CanLink, MemoryBus};
 use myogrip_host::emg_data::{Dataset, EmgRecording};
 use myogrip_host::tasks::Trace;
 
 use crate::controller::{self, ControllerOptions, Injections};
 use crate::hand::{self, Hand, HandOptions, Outputs, Pacing, RunLimits};
+
+/// From starting the hand's thread to its boot heartbeat (it builds its rapier world
+/// first).
+const HAND_READY_WAIT: Duration = Duration::from_secs(30);
 
 /// Flies `image` (a model file) trained on `trained_on` of `recording` through one
 /// episode of `hand` (object, steps, frame loss…), giving up after `wall`; returns the
@@ -25,6 +29,8 @@ pub fn episode(
     let bus = MemoryBus::new();
     let mut hand_link = bus.node();
     let ctrl_link = bus.node();
+    // Listens for the hand's first frame (its boot heartbeat), the readiness handshake.
+    let mut probe = bus.node();
     let steps = hand.steps;
     let mut hand = Hand::new(hand)?;
     let hand_thread = std::thread::spawn(move || {
@@ -45,8 +51,13 @@ pub fn episode(
             &mut outputs,
         )
     });
-    // The hand is listening before the controller boots (its heartbeat 0 starts step 1).
-    std::thread::sleep(Duration::from_millis(50));
+    // The controller boots only after the hand's boot heartbeat is on the bus, so the
+    // controller's queue always begins with it, as on vcan0 where the hand starts first.
+    let ready = probe
+        .recv(HAND_READY_WAIT)
+        .map_err(|e| anyhow!("the in-memory bus failed: {e:?}"))?;
+    ready.context("the hand sent no boot heartbeat")?;
+    drop(probe);
     let opts = ControllerOptions {
         recording: recording.clone(),
         trained_on,

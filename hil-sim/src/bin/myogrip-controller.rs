@@ -115,6 +115,8 @@ fn run(args: Args) -> anyhow::Result<()> {
         },
         events: args.events.clone(),
     };
+    // The readiness line (docs/sil.md): printed once the CAN socket is open; the SIL
+    // tests wait for it before they send.
     eprintln!(
         "myogrip-controller: on {}, {}",
         args.iface,

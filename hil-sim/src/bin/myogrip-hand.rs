@@ -117,6 +117,8 @@ fn run(args: Args) -> anyhow::Result<()> {
         episodes: args.episodes,
         wall: args.max_wall_s.map(Duration::from_secs_f64),
     };
+    // The readiness line (docs/sil.md): printed once the CAN socket is open; the SIL
+    // tests wait for it before they send.
     eprintln!(
         "myogrip-hand: on {iface}, {:?}, environment {:?}, {}",
         pacing,

@@ -24,6 +24,9 @@ const DEFAULT_MODEL: &str = "tests/data/agent-A1.myogrip";
 const WORK: &str = "/tmp/sil";
 /// A whole episode under emulation: generous, the runner's boot timeout is the real bound.
 const EPISODE_WALL: Duration = Duration::from_secs(400);
+/// From spawning the hand or the controller to its readiness line, under emulation (the
+/// hand builds its rapier world, the controller its EMG stream, before opening the bus).
+const READY_WAIT: Duration = Duration::from_secs(60);
 
 type Test = (&'static str, fn(&Ctx) -> Result<()>);
 
@@ -121,14 +124,40 @@ struct Proc {
 }
 
 impl Proc {
+    /// Starts `name` and returns once it has printed its readiness line on stderr
+    /// (`NAME: on IFACE, …`, printed after its CAN socket is open, so no frame sent from
+    /// then on is missed). Its stderr is passed through to ours.
     fn spawn(name: &'static str, args: &[&str]) -> Result<Proc> {
-        let child = Command::new(name)
+        let mut child = Command::new(name)
             .args(args)
             .stdout(Stdio::piped())
-            .stderr(Stdio::inherit())
+            .stderr(Stdio::piped())
             .spawn()
             .with_context(|| format!("starting {name}"))?;
-        Ok(Proc { name, child })
+        let stderr = child.stderr.take().context("a piped stderr")?;
+        let (ready_tx, ready_rx) = std::sync::mpsc::channel::<()>();
+        let marker = format!("{name}: on ");
+        std::thread::spawn(move || {
+            use std::io::BufRead;
+            let mut ready = Some(ready_tx);
+            for line in std::io::BufReader::new(stderr).lines() {
+                let Ok(line) = line else { break };
+                eprintln!("{line}");
+                if line.starts_with(&marker)
+                    && let Some(tx) = ready.take()
+                {
+                    let _ = tx.send(());
+                }
+            }
+        });
+        let mut proc = Proc { name, child };
+        if ready_rx.recv_timeout(READY_WAIT).is_err() {
+            let status = proc.child.try_wait()?;
+            bail!(
+                "{name} did not report ready within {READY_WAIT:?} (exit status so far: {status:?})"
+            );
+        }
+        Ok(proc)
     }
 
     /// Waits for the exit; kills after `limit`.
@@ -166,21 +195,18 @@ fn path(name: &str) -> String {
     format!("{WORK}/{name}")
 }
 
-/// A hand listening on vcan0 (given a moment to open its socket).
+/// A hand listening on vcan0.
 fn hand(args: &[&str]) -> Result<Proc> {
     let mut all = vec!["--iface", IFACE, "--lockstep", "--episodes", "1"];
     all.extend_from_slice(args);
-    let p = Proc::spawn("myogrip-hand", &all)?;
-    std::thread::sleep(Duration::from_millis(300));
-    Ok(p)
+    Proc::spawn("myogrip-hand", &all)
 }
 
+/// The firmware core listening on vcan0.
 fn controller(args: &[&str]) -> Result<Proc> {
     let mut all = vec!["--iface", IFACE, "--participant", "A", "--dataset", "1"];
     all.extend_from_slice(args);
-    let p = Proc::spawn("myogrip-controller", &all)?;
-    std::thread::sleep(Duration::from_millis(300));
-    Ok(p)
+    Proc::spawn("myogrip-controller", &all)
 }
 
 /// `myogrip flash`: status and stderr.
