@@ -22,7 +22,8 @@ commands:
                 fw bench against its budgets, sil); runs every step, reports all failures
   fw            firmware: `fw build [--board qemu|stm32] [--release]`, `fw test` (QEMU), `fw bench`
   sil           SIL tests over vcan0, each test binary in its own boot of the vcan VM
-  demo          the main job: real EMG -> features -> calibrated model -> test vectors
+  demo          the main job: real EMG features, a quick training from scratch, its evaluation,
+                the new model flashed over vcan0 in the SIL VM and one pickup per object
 ";
 
 fn main() -> ExitCode {

@@ -47,6 +47,7 @@ use crate::sh;
 pub mod vm;
 
 /// One SIL test binary and what its boot needs.
+#[derive(Clone, Copy)]
 pub struct SilBinary {
     /// The Cargo package that holds the binary.
     pub package: &'static str,
@@ -71,6 +72,14 @@ pub struct SilBinary {
     pub env: &'static [(&'static str, &'static str)],
     /// Limit for the whole boot, kernel start-up (≈ 3–4 s) included.
     pub timeout: Duration,
+}
+
+/// The closed-loop binary (docs/sil.md), as CI runs it.
+pub fn closed_loop() -> &'static SilBinary {
+    SIL_BINARIES
+        .iter()
+        .find(|b| b.bin == "sil")
+        .expect("SIL_BINARIES registers `sil`")
 }
 
 /// Every SIL test binary, each run in its own boot.
@@ -141,6 +150,26 @@ pub fn run(args: &[String]) -> Result<()> {
     {
         bail!("no SIL binary `{unknown}` in sil::SIL_BINARIES");
     }
+    let runs = boot_each(&selected, release)?;
+    let (passed, failed) = runs.iter().fold((0, 0), |(p, f), r| {
+        (p + r.counts.passed, f + r.counts.failed)
+    });
+    println!("{passed} passed, {failed} failed");
+    if failed > 0 {
+        bail!("{failed} SIL tests failed");
+    }
+    Ok(())
+}
+
+/// One binary's boot: what its lines counted and its whole console.
+pub struct BinaryRun {
+    pub counts: Counts,
+    pub console: String,
+}
+
+/// Builds each binary and runs it in its own boot of the vcan VM, streaming its console;
+/// `release` builds every binary in release.
+pub fn boot_each(selected: &[&SilBinary], release: bool) -> Result<Vec<BinaryRun>> {
     let started = Instant::now();
     let assets = match vm::Assets::find() {
         Some(assets) => assets,
@@ -148,7 +177,7 @@ pub fn run(args: &[String]) -> Result<()> {
     };
     let work = target_dir().join("sil");
     std::fs::create_dir_all(&work)?;
-    let (mut passed, mut failed) = (0, 0);
+    let mut runs = Vec::new();
     let mut boots = Vec::new();
     for binary in selected {
         if let Some(prepare) = binary.prepare {
@@ -163,7 +192,7 @@ pub fn run(args: &[String]) -> Result<()> {
             binary.bin
         );
         let boot = vm::boot(&assets, &initramfs, binary.timeout, "  [vm] ")?;
-        let result = count(&boot.console, boot.status, boot.timed_out);
+        let counts = count(&boot.console, boot.status, boot.timed_out);
         println!(
             "--- {}: exit {}, boot {} (vcan0 up {}), {:.1} s in all",
             binary.bin,
@@ -172,12 +201,14 @@ pub fn run(args: &[String]) -> Result<()> {
             secs(boot.to_ready),
             boot.elapsed.as_secs_f64()
         );
-        if let Some(problem) = &result.problem {
+        if let Some(problem) = &counts.problem {
             println!("  {}: {problem}", binary.bin);
         }
         boots.push(boot.to_init);
-        passed += result.passed;
-        failed += result.failed;
+        runs.push(BinaryRun {
+            counts,
+            console: boot.console,
+        });
     }
     println!(
         "sil: {} boots in {:.1} s (boot times: {})",
@@ -189,11 +220,7 @@ pub fn run(args: &[String]) -> Result<()> {
             .collect::<Vec<_>>()
             .join(", ")
     );
-    println!("{passed} passed, {failed} failed");
-    if failed > 0 {
-        bail!("{failed} SIL tests failed");
-    }
-    Ok(())
+    Ok(runs)
 }
 
 fn secs(d: Option<Duration>) -> String {
