@@ -2,9 +2,10 @@
 //! simulated hand (`myogrip-hand`), the firmware core (`myogrip-controller`) and the real
 //! `myogrip flash` as separate processes. docs/sil.md describes the timing contract.
 //!
-//! `sil [--model FILE]` (default `tests/data/agent-A1.myogrip`: participant A, trained
-//! on dataset 1; how it was made: tests/data/README.md). Prints `test NAME ... ok|FAILED`, the reason under a failure, one
-//! JSON line of numbers per measurement, and `N passed, N failed`; exits non-zero on failure.
+//! `sil [--model FILE] [libtest arguments]` (default model `tests/data/agent-A1.myogrip`:
+//! participant A, trained on dataset 1; how it was made: tests/data/README.md). A
+//! libtest-mimic harness ([`myogrip_tests::run`]): the standard test output, with one
+//! JSON line of numbers per measurement among it; exits non-zero on failure.
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, ExitCode, ExitStatus, Stdio};
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -18,6 +19,7 @@ use myogrip_host::sim::{HandWorld, WorldConfig, objects};
 use myogrip_host::tasks::{Env, Outcome, Trace, run_episode, trace_csv};
 use myogrip_shared::model::{Model, TimeBase};
 use myogrip_shared::protocol::{self, Message, NodeState, RawFrame, image_crc32};
+use myogrip_tests::Trial;
 
 const IFACE: &str = "vcan0";
 const DEFAULT_MODEL: &str = "tests/data/agent-A1.myogrip";
@@ -36,15 +38,6 @@ struct Ctx {
 }
 
 fn main() -> ExitCode {
-    let mut args = std::env::args().skip(1);
-    let mut model = PathBuf::from(DEFAULT_MODEL);
-    let mut only: Vec<String> = Vec::new();
-    while let Some(a) = args.next() {
-        match a.as_str() {
-            "--model" => model = args.next().map(PathBuf::from).unwrap_or(model),
-            other => only.push(other.to_owned()),
-        }
-    }
     let tests: &[Test] = &[
         (
             "incompatibility_names_match_the_firmware",
@@ -80,39 +73,34 @@ fn main() -> ExitCode {
         ),
     ];
     let _ = std::fs::create_dir_all(WORK);
-    let ctx = match std::fs::read(&model) {
-        Ok(image) => Ctx { model, image },
-        Err(e) => {
-            println!("test model_file ... FAILED\n  {}: {e}", model.display());
-            println!("0 passed, 1 failed");
-            return ExitCode::FAILURE;
-        }
-    };
-    let (mut passed, mut failed) = (0, 0);
-    for (name, run) in tests {
-        if !only.is_empty() && !only.iter().any(|o| name.contains(o.as_str())) {
-            continue;
-        }
-        let started = Instant::now();
-        match run(&ctx) {
-            Ok(()) => {
-                passed += 1;
-                // The runner's contract: nothing may follow "ok".
-                println!("  ({:.1} s)", started.elapsed().as_secs_f64());
-                println!("test {name} ... ok");
-            }
-            Err(e) => {
-                failed += 1;
-                println!("test {name} ... FAILED\n  {e:#}");
-            }
-        }
-    }
-    println!("{passed} passed, {failed} failed");
-    if failed == 0 {
-        ExitCode::SUCCESS
-    } else {
-        ExitCode::FAILURE
-    }
+    myogrip_tests::run(&["--model"], |own| {
+        let model = own
+            .iter()
+            .rev()
+            .find(|(flag, _)| flag == "--model")
+            .map_or_else(|| PathBuf::from(DEFAULT_MODEL), |(_, v)| PathBuf::from(v));
+        let ctx = std::fs::read(&model)
+            .map(|image| {
+                Arc::new(Ctx {
+                    model: model.clone(),
+                    image,
+                })
+            })
+            .map_err(|e| format!("{}: {e}", model.display()));
+        tests
+            .iter()
+            .map(|&(name, run)| {
+                let ctx = ctx.clone();
+                Trial::test(name, move || {
+                    let ctx = ctx?;
+                    let started = Instant::now();
+                    run(&ctx).map_err(|e| format!("{e:#}"))?;
+                    println!("  ({:.1} s)", started.elapsed().as_secs_f64());
+                    Ok(())
+                })
+            })
+            .collect()
+    })
 }
 
 // ---- processes -------------------------------------------------------------------------------

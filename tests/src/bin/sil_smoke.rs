@@ -1,11 +1,12 @@
 //! SIL smoke test: the protocol's frames cross a real `vcan0` through SocketCAN.
 //!
-//! Runs inside the vcan VM (`cargo xtask sil`), not on a host without CAN. Prints a line
-//! `test NAME ... ok|FAILED` per test, the reason under a failure, the closing
-//! `N passed, N failed`, and exits non-zero if anything failed (the contract in
-//! `xtask/src/sil/mod.rs`).
+//! Runs inside the vcan VM (`cargo xtask sil`), not on a host without CAN. A libtest-mimic
+//! harness ([`myogrip_tests::run`]): the standard test output and arguments; exits
+//! non-zero if anything failed.
 use std::process::ExitCode;
 use std::time::Duration;
+
+use myogrip_tests::Trial;
 
 use myogrip_shared::protocol::{
     self, AbortReason, AckStatus, ControllerHeartbeat, DecodeError, Fault, FaultReason,
@@ -20,6 +21,10 @@ use socketcan::{
 const IFACE: &str = "vcan0";
 /// Long enough for a loaded emulated CPU, short enough that a lost frame fails fast.
 const READ_TIMEOUT: Duration = Duration::from_secs(2);
+
+/// The runner's own argument (xtask/src/sil/mod.rs registers it): taken out of the
+/// command line before libtest's arguments are read.
+const QUOTED_FLAG: &str = "--quoted";
 
 type TestResult = Result<(), String>;
 /// A test: its name and its body.
@@ -50,26 +55,12 @@ fn main() -> ExitCode {
             a_second_vcan_can_be_created_and_is_separate,
         ),
     ];
-    let (mut passed, mut failed) = (0usize, 0usize);
-    for (name, test) in tests {
-        match test() {
-            Ok(()) => {
-                passed += 1;
-                println!("test {name} ... ok");
-            }
-            Err(reason) => {
-                failed += 1;
-                println!("test {name} ... FAILED");
-                println!("    {reason}");
-            }
-        }
-    }
-    println!("{passed} passed, {failed} failed");
-    if failed == 0 {
-        ExitCode::SUCCESS
-    } else {
-        ExitCode::FAILURE
-    }
+    myogrip_tests::run(&[QUOTED_FLAG], |_| {
+        tests
+            .iter()
+            .map(|&(name, test)| Trial::test(name, move || test().map_err(Into::into)))
+            .collect()
+    })
 }
 
 fn open(iface: &str) -> Result<CanSocket, String> {

@@ -328,12 +328,13 @@ Trace 0: 0x1 [00800408/00000300/00000110/ff000201] myogrip_bench_end
         );
     }
 
+    /// Made-up numbers within the budgets (the measured ones are `fw bench`'s output).
     fn measured() -> Measured {
         Measured {
-            sample_instructions: 134,
-            tick_instructions: 3839,
-            flash_bytes: 64380,
-            ram_bytes: 14168,
+            sample_instructions: 120,
+            tick_instructions: 3500,
+            flash_bytes: 60000,
+            ram_bytes: 12000,
         }
     }
 
@@ -353,7 +354,7 @@ Trace 0: 0x1 [00800408/00000300/00000110/ff000201] myogrip_bench_end
             .unwrap_err()
             .to_string();
         assert!(
-            err.contains("tick_instructions 3839 > budget 3000"),
+            err.contains("tick_instructions 3500 > budget 3000"),
             "{err}"
         );
         assert!(!err.contains("ram_bytes"), "{err}");
@@ -372,10 +373,10 @@ Trace 0: 0x1 [00800408/00000300/00000110/ff000201] myogrip_bench_end
             .unwrap_err()
             .to_string();
         assert!(
-            err.contains("sample_instructions 134 > budget 100"),
+            err.contains("sample_instructions 120 > budget 100"),
             "{err}"
         );
-        assert!(err.contains("ram_bytes 14168 > budget 1"), "{err}");
+        assert!(err.contains("ram_bytes 12000 > budget 1"), "{err}");
     }
 
     #[test]
@@ -390,7 +391,7 @@ Trace 0: 0x1 [00800408/00000300/00000110/ff000201] myogrip_bench_end
     fn the_json_line_keeps_its_field_order() {
         assert_eq!(
             measured().json(),
-            "{\"sample_instructions\":134,\"tick_instructions\":3839,\"flash_bytes\":64380,\"ram_bytes\":14168}"
+            "{\"sample_instructions\":120,\"tick_instructions\":3500,\"flash_bytes\":60000,\"ram_bytes\":12000}"
         );
     }
 }

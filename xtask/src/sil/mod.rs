@@ -25,16 +25,19 @@
 //!
 //! # The contract of a test binary
 //!
-//! - One line per test: `test NAME ... ok` or `test NAME ... FAILED` (anything may follow
-//!   FAILED, and any other lines, e.g. the reason, may come between);
-//! - then a closing line `N passed, N failed` matching those lines;
+//! libtest's output (the SIL binaries use libtest-mimic, `tests/src/lib.rs`), one test at
+//! a time:
+//! - one `test NAME ... RESULT` per test, RESULT `ok` or `FAILED`; what the test prints
+//!   comes between ` ... ` and RESULT, so RESULT may stand alone on a later line;
+//! - then `test result: ok|FAILED. P passed; F failed; …` matching those results;
 //! - exit status 0 if and only if nothing failed.
 //!
-//! The runner counts the test lines. Anything else is a failure of that binary, counted as
+//! The runner counts the results. Anything else is a failure of that binary, counted as
 //! one failed test on top of what its lines say: no closing line or one that disagrees
-//! with the lines (a panic or a crash midway), no test at all, an exit status that
-//! contradicts the counts, no exit status (the guest died), or the timeout. It ends with
-//! the sum over all binaries, `N passed, N failed`, and fails if anything failed.
+//! with the lines (a crash midway), a test left without a result, an ignored test, no test
+//! at all, an exit status that contradicts the counts, no exit status (the guest died), or
+//! the timeout. It ends with the sum over all binaries, `N passed, N failed`, and fails if
+//! anything failed.
 use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::time::{Duration, Instant};
@@ -299,16 +302,33 @@ pub struct Counts {
 
 /// Counts a binary's console by the contract in the module docs.
 pub fn count(console: &str, status: Option<i32>, timed_out: bool) -> Counts {
-    let (mut passed, mut failed) = (0usize, 0usize);
+    let (mut passed, mut failed, mut ignored) = (0usize, 0usize, 0usize);
+    // A `test NAME ... ` line whose result has not come yet.
+    let mut pending = false;
     let mut closing = None;
-    for line in console.lines().map(str::trim) {
-        if line.starts_with("test ") && line.ends_with(" ... ok") {
-            passed += 1;
-        } else if line.starts_with("test ") && line.contains(" ... FAILED") {
-            failed += 1;
-        } else if let Some(counts) = parse_counts(line) {
+    for line in console.lines().map(without_ansi_colors) {
+        let line = line.trim();
+        let result = if let Some((_, rest)) = line
+            .strip_prefix("test ")
+            .and_then(|rest| rest.split_once(" ..."))
+        {
+            pending = true;
+            rest.trim()
+        } else if let Some(counts) = parse_result_line(line) {
             closing = Some(counts);
+            continue;
+        } else if pending {
+            line
+        } else {
+            continue;
+        };
+        match result {
+            "ok" => passed += 1,
+            "FAILED" => failed += 1,
+            "ignored" => ignored += 1,
+            _ => continue,
         }
+        pending = false;
     }
     let problem = if timed_out {
         Some("killed by the timeout".to_owned())
@@ -318,8 +338,12 @@ pub fn count(console: &str, status: Option<i32>, timed_out: bool) -> Counts {
         Some("no exit status from the guest (kernel panic or QEMU failure)".to_owned())
     } else if passed + failed == 0 {
         Some("ran no test".to_owned())
+    } else if pending {
+        Some("a test has no result (a crash midway?)".to_owned())
+    } else if ignored > 0 {
+        Some(format!("{ignored} test(s) ignored"))
     } else if closing.is_none() {
-        Some("no closing `N passed, N failed` line (a panic or crash midway?)".to_owned())
+        Some("no closing `test result:` line (a crash midway?)".to_owned())
     } else if closing != Some((passed, failed)) {
         Some("the closing count does not match the test lines".to_owned())
     } else if (status == Some(0)) != (failed == 0) {
@@ -340,22 +364,44 @@ pub fn count(console: &str, status: Option<i32>, timed_out: bool) -> Counts {
     }
 }
 
-/// A line that is exactly `P passed, F failed` → (P, F).
-fn parse_counts(line: &str) -> Option<(usize, usize)> {
-    let (p, f) = line.split_once(" passed, ")?;
-    let f = f.strip_suffix(" failed")?;
-    Some((p.parse().ok()?, f.parse().ok()?))
+/// `line` without ANSI colour sequences (`ESC [ … m`), which libtest prints on a terminal.
+fn without_ansi_colors(line: &str) -> String {
+    let mut out = String::with_capacity(line.len());
+    let mut chars = line.chars();
+    while let Some(c) = chars.next() {
+        if c == '\u{1b}' {
+            for c in chars.by_ref() {
+                if c.is_ascii_alphabetic() {
+                    break;
+                }
+            }
+        } else {
+            out.push(c);
+        }
+    }
+    out
+}
+
+/// libtest's closing line `test result: ok. P passed; F failed; …` → (P, F).
+fn parse_result_line(line: &str) -> Option<(usize, usize)> {
+    let rest = line.strip_prefix("test result: ")?;
+    let (_, counts) = rest.split_once(". ")?;
+    let mut fields = counts.split("; ");
+    let p = fields.next()?.strip_suffix(" passed")?.parse().ok()?;
+    let f = fields.next()?.strip_suffix(" failed")?.parse().ok()?;
+    Some((p, f))
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
 
-    const GOOD: &str =
-        "MYOGRIP-VM: init\ntest a ... ok\nnoise\ntest b ... ok\n2 passed, 0 failed\n";
+    const GOOD: &str = "MYOGRIP-VM: init\n\nrunning 2 tests\ntest a ... ok\nnoise\n\
+        test b ... {\"x\":1}\n  (3.2 s)\nok\n\n\
+        test result: ok. 2 passed; 0 failed; 0 ignored; 0 measured; 0 filtered out; finished in 3.21s\n";
 
     #[test]
-    fn a_clean_binary_counts_its_lines() {
+    fn a_clean_binary_counts_its_results_also_after_its_output() {
         assert_eq!(
             count(GOOD, Some(0), false),
             Counts {
@@ -367,16 +413,32 @@ mod tests {
     }
 
     #[test]
-    fn a_failed_test_counts_once_when_the_binary_says_so() {
-        let log = "test a ... FAILED\n  reason: x\ntest b ... ok\n1 passed, 1 failed\n";
-        let c = count(log, Some(1), false);
+    fn padded_and_coloured_results_count() {
+        let log = "test a_long_name ... \u{1b}[32mok\u{1b}[0m\ntest b           ... \u{1b}[31mFAILED\u{1b}[0m\n\
+                   test result: \u{1b}[31mFAILED\u{1b}[0m. 1 passed; 1 failed; 0 ignored\n";
+        let c = count(log, Some(101), false);
         assert_eq!((c.passed, c.failed, c.problem), (1, 1, None));
     }
 
     #[test]
-    fn a_panic_midway_adds_a_failure() {
-        let c = count("test a ... ok\nthread 'main' panicked\n", Some(101), false);
+    fn a_failed_test_counts_once_when_the_binary_says_so() {
+        let log = "test a ... reason follows\nFAILED\ntest b ... ok\n\nfailures:\n\n\
+                   ---- a ----\nx\n\nfailures:\n    a\n\n\
+                   test result: FAILED. 1 passed; 1 failed; 0 ignored; 0 measured; 0 filtered out\n";
+        let c = count(log, Some(101), false);
+        assert_eq!((c.passed, c.failed, c.problem), (1, 1, None));
+    }
+
+    #[test]
+    fn a_crash_midway_adds_a_failure() {
+        let c = count(
+            "test a ... ok\ntest b ... partial output\n",
+            Some(134),
+            false,
+        );
         assert_eq!((c.passed, c.failed), (1, 1));
+        assert!(c.problem.unwrap().contains("no result"));
+        let c = count("test a ... ok\n", Some(0), false);
         assert!(c.problem.unwrap().contains("closing"));
     }
 
@@ -388,11 +450,20 @@ mod tests {
     }
 
     #[test]
-    fn contradictions_and_silence_are_failures() {
+    fn contradictions_ignored_tests_and_silence_are_failures() {
         assert_eq!(count(GOOD, Some(1), false).failed, 1);
-        let wrong_sum = "test a ... ok\n3 passed, 0 failed\n";
+        let wrong_sum = "test a ... ok\ntest result: ok. 3 passed; 0 failed; 0 ignored\n";
         assert_eq!(count(wrong_sum, Some(0), false).failed, 1);
-        assert_eq!(count("0 passed, 0 failed\n", Some(0), false).failed, 1);
+        let ignored =
+            "test a ... ok\ntest b ... ignored\ntest result: ok. 1 passed; 0 failed; 1 ignored\n";
+        assert!(
+            count(ignored, Some(0), false)
+                .problem
+                .unwrap()
+                .contains("ignored")
+        );
+        let none = "test result: ok. 0 passed; 0 failed; 0 ignored\n";
+        assert_eq!(count(none, Some(0), false).failed, 1);
     }
 
     #[test]
