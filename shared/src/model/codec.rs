@@ -148,17 +148,8 @@ impl<'a> Model<'a> {
     /// [`Model::decode`], also returning the header.
     pub fn decode_with_header(bytes: &'a [u8]) -> Result<(Header, Model<'a>), ModelError> {
         let header = Header::parse(bytes)?;
+        header.check_len(bytes.len())?;
         let total = header.total_len();
-        let have = bytes.len();
-        if have < total {
-            return Err(ModelError::Truncated { need: total, have });
-        }
-        if have > total {
-            return Err(ModelError::TrailingBytes {
-                expected: total,
-                have,
-            });
-        }
         let (covered, crc_bytes) = bytes.split_at(total - CRC_LEN);
         let mut stored = [0u8; CRC_LEN];
         stored.copy_from_slice(crc_bytes);

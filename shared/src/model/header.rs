@@ -29,6 +29,27 @@ impl Header {
         HEADER_LEN + self.body_len as usize + CRC_LEN
     }
 
+    /// Checks a whole file's length, `size` bytes, against [`Header::total_len`]: shorter is
+    /// [`ModelError::Truncated`], longer [`ModelError::TrailingBytes`]. For a header that
+    /// [`Header::parse`] accepted; the decoder and a device receiving a file piecewise (which
+    /// knows the size before the bytes) both check with it.
+    pub fn check_len(&self, size: usize) -> Result<(), ModelError> {
+        let total = self.total_len();
+        if size < total {
+            return Err(ModelError::Truncated {
+                need: total,
+                have: size,
+            });
+        }
+        if size > total {
+            return Err(ModelError::TrailingBytes {
+                expected: total,
+                have: size,
+            });
+        }
+        Ok(())
+    }
+
     /// The wire bytes.
     pub fn to_bytes(&self) -> [u8; HEADER_LEN] {
         let mut out = [0u8; HEADER_LEN];
@@ -79,5 +100,47 @@ impl Header {
             flags,
             body_len,
         })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn check_len_accepts_only_the_announced_length() {
+        let header = Header::new(203);
+        let total = HEADER_LEN + 203 + CRC_LEN;
+        assert_eq!(header.check_len(total), Ok(()));
+        assert_eq!(
+            header.check_len(total - 1),
+            Err(ModelError::Truncated {
+                need: total,
+                have: total - 1
+            })
+        );
+        assert_eq!(
+            header.check_len(total + 1),
+            Err(ModelError::TrailingBytes {
+                expected: total,
+                have: total + 1
+            })
+        );
+        assert_eq!(
+            header.check_len(0),
+            Err(ModelError::Truncated {
+                need: total,
+                have: 0
+            })
+        );
+        assert_eq!(
+            header.check_len(usize::MAX),
+            Err(ModelError::TrailingBytes {
+                expected: total,
+                have: usize::MAX
+            })
+        );
+        // An empty body: the file is header and CRC only.
+        assert_eq!(Header::new(0).check_len(HEADER_LEN + CRC_LEN), Ok(()));
     }
 }
