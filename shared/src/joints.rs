@@ -12,8 +12,11 @@ pub const TOUCH_COUNT: usize = 5;
 /// One joint's name and range of motion in degrees.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Joint {
+    /// Finger and phalanx, e.g. `"index_1"` (1 = proximal).
     pub name: &'static str,
+    /// Lower end of the range of motion, degrees (≤ 0: 0° is the open flat hand).
     pub min_deg: f32,
+    /// Upper end of the range of motion, degrees (> `min_deg`; the maximum is the fist).
     pub max_deg: f32,
 }
 

@@ -11,6 +11,7 @@
 //! - [`protocol`]: the CAN protocol between controller and hand.
 #![cfg_attr(not(test), no_std)]
 #![forbid(unsafe_code)]
+#![deny(missing_docs)]
 
 pub mod crc32;
 pub mod emg;

@@ -35,7 +35,11 @@ pub enum CalibrationStatistic {
     Max,
     /// The frame value that `per_mille` thousandths of the frames do not exceed (a robust
     /// maximum: one loud outlier frame no longer sets the gain).
-    Percentile { per_mille: u16 },
+    Percentile {
+        /// The share of frames at or below the result, in thousandths: `1..=1000`
+        /// ([`CalibrationStatistic::is_valid`]).
+        per_mille: u16,
+    },
 }
 
 impl CalibrationStatistic {

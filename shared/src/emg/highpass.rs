@@ -159,14 +159,17 @@ impl HighpassQ30 {
         }))
     }
 
+    /// Input gain `b0`, Q2.30, in `[0, 2³⁰]`.
     pub const fn b0(&self) -> i32 {
         self.b0
     }
 
+    /// First feedback coefficient `a1`, Q2.30, in `(-2³¹, 0]`.
     pub const fn a1(&self) -> i32 {
         self.a1
     }
 
+    /// Second feedback coefficient `a2`, Q2.30, in `[0, 2³⁰]`.
     pub const fn a2(&self) -> i32 {
         self.a2
     }
@@ -281,6 +284,7 @@ pub struct Highpass {
 }
 
 impl Highpass {
+    /// A filter with `coeffs` (`None`: the pass-through), its memory at rest.
     pub const fn new(coeffs: Option<HighpassQ30>) -> Self {
         let taps = match &coeffs {
             Some(c) => Some(HighpassTaps::new(c)),
@@ -322,8 +326,12 @@ impl Highpass {
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
 pub struct HighpassCoeffsF32 {
+    /// Input gain `b0` of `H(z) = b0 (1 - 2z⁻¹ + z⁻²) / (1 + a1 z⁻¹ + a2 z⁻²)`; in
+    /// `[0.29, 1)` for valid cut-offs.
     pub b0: f32,
+    /// Feedback coefficient `a1` of the same `H(z)`; in `(-2, 0]` for valid cut-offs.
     pub a1: f32,
+    /// Feedback coefficient `a2` of the same `H(z)`; in `[0.17, 1)` for valid cut-offs.
     pub a2: f32,
 }
 
@@ -353,6 +361,7 @@ pub struct HighpassF32 {
 }
 
 impl HighpassF32 {
+    /// A filter with `coeffs` (`None`: the pass-through), its memory at rest.
     pub const fn new(coeffs: Option<HighpassCoeffsF32>) -> Self {
         HighpassF32 {
             coeffs,

@@ -125,7 +125,10 @@ impl IemgWindowF32 {
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
 pub struct Multiplier {
+    /// The mantissa; 0 for a zero multiplier.
     pub mul: u32,
+    /// The power of two `mul` is divided by: `0..=48` from [`Multiplier::from_f64`]
+    /// ([`Multiplier::apply`] takes up to 63).
     pub shift: u8,
 }
 
@@ -273,6 +276,8 @@ pub struct FeatureScaler {
 }
 
 impl FeatureScaler {
+    /// `scaler`'s per-channel Eq. 25 multipliers, each as a [`ClampedMultiplier`] with the
+    /// clamp at `x = 1`.
     pub fn new(scaler: &FrameScaler) -> FeatureScaler {
         FeatureScaler {
             // 2·ACT_ONE = 32768 fits u16.

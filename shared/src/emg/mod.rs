@@ -129,21 +129,42 @@ pub enum FeatureParamsError {
     /// `rate_mhz` is 0.
     ZeroRate,
     /// `temg` is outside 1..=[`TEMG_MAX`].
-    TemgOutOfRange { temg: u16 },
+    TemgOutOfRange {
+        /// The TEMG given, in samples.
+        temg: u16,
+    },
     /// `channels` is outside 1..=[`MAX_CHANNELS`].
-    ChannelsOutOfRange { channels: u8 },
+    ChannelsOutOfRange {
+        /// The channel count given.
+        channels: u8,
+    },
     /// `emgmax` is 0.
     ZeroEmgmax,
     /// A used channel's `iemgmax` is not finite or not in (-1, 1].
-    IemgmaxOutOfRange { channel: u8 },
+    IemgmaxOutOfRange {
+        /// The channel, 0-based.
+        channel: u8,
+    },
     /// An unused channel's `iemgmax` is not exactly +0.0 (so a model file has one encoding).
-    UnusedIemgmaxNotZero { channel: u8 },
+    UnusedIemgmaxNotZero {
+        /// The channel, 0-based, at or past `channels`.
+        channel: u8,
+    },
     /// The high-pass cut-off is at or above Nyquist (rate / 2).
-    HighpassNotBelowNyquist { highpass_hz: u16 },
+    HighpassNotBelowNyquist {
+        /// The cut-off given, Hz.
+        highpass_hz: u16,
+    },
     /// The high-pass cut-off is below Nyquist but above a quarter of the rate.
-    HighpassAboveQuarterRate { highpass_hz: u16 },
+    HighpassAboveQuarterRate {
+        /// The cut-off given, Hz.
+        highpass_hz: u16,
+    },
     /// The high-pass cut-off is below rate / [`MAX_RATE_PER_CUTOFF`].
-    HighpassTooLow { highpass_hz: u16 },
+    HighpassTooLow {
+        /// The cut-off given, Hz.
+        highpass_hz: u16,
+    },
 }
 
 impl core::fmt::Display for FeatureParamsError {

@@ -77,6 +77,9 @@ pub struct TickSchedule {
 }
 
 impl TickSchedule {
+    /// The schedule of ticks every `period_us` microseconds over samples at `rate_mhz`
+    /// millihertz, before the first sample; refused if either is 0 or the period is
+    /// shorter than one sample.
     pub fn new(rate_mhz: u32, period_us: u32) -> Result<Self, ScheduleError> {
         if rate_mhz == 0 {
             return Err(ScheduleError::ZeroRate);

@@ -12,55 +12,78 @@ use crate::network::NetworkError;
 pub enum ModelError {
     /// Not a model file; `found` is the first four bytes (past the end read as 0).
     BadMagic {
+        /// The file's first four bytes.
         found: [u8; 4],
     },
+    /// The format version is neither [`FORMAT_VERSION`](super::FORMAT_VERSION) nor (with
+    /// the `read-v1` feature) [`FORMAT_VERSION_V1`](super::FORMAT_VERSION_V1).
     UnsupportedVersion {
+        /// The header's version.
         found: u16,
     },
     /// Flags are reserved; a file using them needs a newer reader.
     UnsupportedFlags {
+        /// The header's flags (non-zero).
         found: u16,
     },
     /// The header announces a body longer than any valid model's.
     TooLarge {
+        /// The announced body length, bytes.
         body_len: u32,
+        /// [`MAX_BODY_BYTES`](super::MAX_BODY_BYTES).
         max: u32,
     },
     /// The file ends early: `need` bytes (the header's, or the whole file's as the
     /// header announces it), `have` present.
     Truncated {
+        /// Bytes required.
         need: usize,
+        /// Bytes present.
         have: usize,
     },
-    /// Bytes after the CRC.
+    /// The file is longer than the header announces: bytes after the CRC.
     TrailingBytes {
+        /// The file length the header announces ([`Header::total_len`](super::Header::total_len)).
         expected: usize,
+        /// Bytes present.
         have: usize,
     },
+    /// The CRC-32 at the end of the file is not that of the bytes before it.
     CrcMismatch {
+        /// The CRC the file holds.
         stored: u32,
+        /// The CRC of the file's header and body.
         computed: u32,
     },
     /// The body is not a postcard model.
     Body(BodyError),
     /// A feature parameter is non-finite (checked before the range checks so NaN is named).
     NonFinite {
+        /// The field holding the NaN or infinity.
         field: Field,
     },
     /// A feature parameter is out of range.
     FeatureParams(FeatureParamsError),
+    /// The topology or the weights do not fit the channels and joints.
     Shape(ShapeError),
     /// The network refuses its topology or weights.
     Network(NetworkError),
+    /// The control period is outside `min..=max`.
     ControlPeriodOutOfRange {
+        /// The model's control period, µs.
         found: u32,
+        /// The shortest accepted, µs: [`MIN_CONTROL_PERIOD_US`](super::MIN_CONTROL_PERIOD_US).
         min: u32,
+        /// The longest accepted, µs: [`MAX_CONTROL_PERIOD_US`](super::MAX_CONTROL_PERIOD_US).
         max: u32,
     },
     /// A joint's min is not below its max.
     JointTableInvalid {
+        /// The joint's index in [`JOINTS`](crate::joints::JOINTS) order.
         joint: u8,
+        /// Its lower bound, centidegrees.
         min_cdeg: i16,
+        /// Its upper bound, centidegrees.
         max_cdeg: i16,
     },
 }
@@ -76,7 +99,10 @@ pub enum BodyError {
     /// A value the format does not define (an unknown enum variant, a bad bool, ...).
     BadValue,
     /// Bytes left over inside the body after the model.
-    TrailingBytes { extra: usize },
+    TrailingBytes {
+        /// The count of bytes left over.
+        extra: usize,
+    },
     /// Decodes, but not as the encoder writes it (e.g. an over-long varint): refused so
     /// that one model has exactly one file.
     NonCanonical,
@@ -88,7 +114,11 @@ pub enum BodyError {
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
 pub enum Field {
-    Iemgmax { channel: u8 },
+    /// [`FeatureParams::iemgmax`](crate::emg::FeatureParams::iemgmax) of one channel.
+    Iemgmax {
+        /// The channel, 0-based.
+        channel: u8,
+    },
 }
 
 /// The topology or weights do not fit the rest of the model.
@@ -96,11 +126,24 @@ pub enum Field {
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
 pub enum ShapeError {
     /// Inputs must be the EMG channels plus the touch sensors.
-    InputsVsChannels { inputs: u8, channels: u8 },
+    InputsVsChannels {
+        /// The topology's inputs.
+        inputs: u8,
+        /// The feature parameters' EMG channels.
+        channels: u8,
+    },
     /// Outputs must be one per joint.
-    Outputs { outputs: u8 },
+    Outputs {
+        /// The topology's outputs.
+        outputs: u8,
+    },
     /// Weight bytes must be two per topology parameter.
-    WeightBytes { expected: usize, found: usize },
+    WeightBytes {
+        /// Two per [`Topology::param_count`](crate::network::Topology::param_count).
+        expected: usize,
+        /// The model's weight bytes.
+        found: usize,
+    },
 }
 
 /// A model could not be encoded.
@@ -109,8 +152,11 @@ pub enum ShapeError {
 pub enum EncodeError {
     /// The model is not valid; nothing was written.
     Invalid(ModelError),
+    /// The output buffer is shorter than the file; nothing was written.
     BufferTooSmall {
+        /// The encoded file's length, bytes.
         need: usize,
+        /// The buffer's length, bytes.
         have: usize,
     },
     /// postcard failed although the size was checked (never expected).

@@ -8,8 +8,13 @@ use super::{
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
 pub struct Header {
+    /// Format version, bytes `[4..6]` ([`FORMAT_VERSION`]; [`FORMAT_VERSION_V1`] is read
+    /// with the `read-v1` feature).
     pub version: u16,
+    /// Flags, bytes `[6..8]`: none are defined, so 0 in every accepted file.
     pub flags: u16,
+    /// Body length in bytes, bytes `[8..12]`; at most [`MAX_BODY_BYTES`] in every accepted
+    /// file.
     pub body_len: u32,
 }
 

@@ -113,7 +113,14 @@ pub enum TimeBase {
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
 pub enum WeightFormat {
     /// Little-endian `i16` `q`, weight = `q · 2^-shift`, one shift per layer.
-    I16Pow2 { hidden_shift: u8, output_shift: u8 },
+    I16Pow2 {
+        /// The hidden layer's shift; `0..=`[`MAX_WEIGHT_SHIFT`](crate::network::MAX_WEIGHT_SHIFT)
+        /// in a valid model.
+        hidden_shift: u8,
+        /// The output layer's shift; `0..=`[`MAX_WEIGHT_SHIFT`](crate::network::MAX_WEIGHT_SHIFT)
+        /// in a valid model.
+        output_shift: u8,
+    },
 }
 
 /// The joint table a model was trained for, in joint order (shared::joints), as the
@@ -132,12 +139,17 @@ impl JointTable {
 /// encoded. The field order is the body's wire order: do not reorder.
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Model<'a> {
+    /// The network's shape: inputs = channels + touch sensors, outputs = joints.
     pub topology: Topology,
+    /// The feature chain's parameters (docs/method.md §6.4).
     pub features: FeatureParams,
     /// Control tick period in µs (docs/method.md §6.1).
     pub control_period_us: u32,
+    /// The EMG clock the model was trained against.
     pub time_base: TimeBase,
+    /// The hand the model was trained for.
     pub joints: JointTable,
+    /// How [`Model::weights`] encodes numbers.
     pub weight_format: WeightFormat,
     /// The weights as [`QuantWeights::bytes`].
     #[serde(borrow, serialize_with = "codec::serialize_bytes")]

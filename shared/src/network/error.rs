@@ -11,7 +11,10 @@ pub const MAX_WEIGHT_SHIFT: u8 = 24;
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
 pub enum Layer {
+    /// The hidden layer: its rows read the inputs (and, full wiring, the previous hidden
+    /// states).
     Hidden,
+    /// The output layer: its rows read this step's hidden states.
     Output,
 }
 
@@ -22,17 +25,43 @@ pub enum NetworkError {
     /// A layer is empty or beyond `MAX_INPUTS` / `MAX_HIDDEN` / `MAX_OUTPUTS`.
     TopologyOutOfRange(Topology),
     /// A weight buffer (bytes or values) does not have the length the topology needs.
-    WeightLengthMismatch { expected: usize, actual: usize },
+    WeightLengthMismatch {
+        /// The length the topology needs (bytes or values, as given).
+        expected: usize,
+        /// The length given.
+        actual: usize,
+    },
     /// A layer's shift exceeds [`MAX_WEIGHT_SHIFT`].
-    ShiftOutOfRange { layer: Layer, shift: u8 },
+    ShiftOutOfRange {
+        /// The layer whose shift it is.
+        layer: Layer,
+        /// The shift given.
+        shift: u8,
+    },
     /// The weight at `index` (within the slice given) is NaN or infinite.
-    NonFiniteWeight { index: usize },
+    NonFiniteWeight {
+        /// Position in the slice given.
+        index: usize,
+    },
     /// The weight at `index` is too large for `i16` even at shift 0 (|w| > 32767.5).
-    WeightOutOfRange { index: usize },
+    WeightOutOfRange {
+        /// Position in the slice given.
+        index: usize,
+    },
     /// `step` was given a number of inputs other than `Topology::inputs`.
-    InputLengthMismatch { expected: usize, actual: usize },
+    InputLengthMismatch {
+        /// The topology's inputs.
+        expected: usize,
+        /// The inputs given.
+        actual: usize,
+    },
     /// `set_state` was given slices whose lengths are not `(hidden, outputs)`.
-    StateLengthMismatch { hidden: usize, outputs: usize },
+    StateLengthMismatch {
+        /// The topology's hidden neurons, the length the hidden states must have.
+        hidden: usize,
+        /// The topology's outputs, the length the output states must have.
+        outputs: usize,
+    },
 }
 
 impl Topology {

@@ -449,6 +449,7 @@ impl PackedNet {
         })
     }
 
+    /// The validated shape the weights were packed for.
     pub fn topology(&self) -> Topology {
         self.topology
     }
@@ -565,6 +566,7 @@ impl<'a> NetworkQ<'a> {
         })
     }
 
+    /// The validated shape of the network.
     pub fn topology(&self) -> Topology {
         self.topology
     }

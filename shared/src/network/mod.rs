@@ -95,9 +95,11 @@ pub use targets::{
 use crate::emg::MAX_CHANNELS;
 use crate::joints::{JOINT_COUNT, TOUCH_COUNT};
 
-/// Compile-time maxima of the topology.
+/// Most inputs a topology may have: every EMG channel plus the touch sensors.
 pub const MAX_INPUTS: usize = MAX_CHANNELS + TOUCH_COUNT;
+/// Most hidden neurons a topology may have.
 pub const MAX_HIDDEN: usize = 64;
+/// Most outputs a topology may have: one per joint.
 pub const MAX_OUTPUTS: usize = JOINT_COUNT;
 
 /// Which connections a network has besides its layers' feed-forward weights (docs/method.md §6.5).
@@ -157,9 +159,14 @@ impl Wiring {
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
 pub struct Topology {
+    /// Input count, `1..=`[`MAX_INPUTS`] ([`Topology::check`]); a model's is its EMG
+    /// channels plus [`TOUCH_COUNT`].
     pub inputs: u8,
+    /// Hidden neuron count, `1..=`[`MAX_HIDDEN`].
     pub hidden: u8,
+    /// Output neuron count, `1..=`[`MAX_OUTPUTS`]; a model's is [`JOINT_COUNT`].
     pub outputs: u8,
+    /// The connections besides the feed-forward weights.
     pub wiring: Wiring,
 }
 
@@ -242,8 +249,11 @@ mod topology_tests {
 /// Borrowed, so that on the MCU the weights stay in flash.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct QuantWeights<'a> {
+    /// The hidden layer's shift, `0..=`[`MAX_WEIGHT_SHIFT`] ([`NetworkQ::new`] checks).
     pub hidden_shift: u8,
+    /// The output layer's shift, `0..=`[`MAX_WEIGHT_SHIFT`] ([`NetworkQ::new`] checks).
     pub output_shift: u8,
+    /// `2 ·` [`Topology::param_count`] bytes: the weights `q` as LE `i16`.
     pub bytes: &'a [u8],
 }
 

@@ -34,6 +34,7 @@ impl<'a> NetworkF32<'a> {
         })
     }
 
+    /// The validated shape of the network.
     pub fn topology(&self) -> Topology {
         self.topology
     }

@@ -8,7 +8,10 @@ use crate::joints::{JOINT_COUNT, JOINTS, Joint};
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
 pub struct JointRangeCentideg {
+    /// θmin of Eq. 19, the target of output −1, centidegrees.
     pub min: i16,
+    /// θmax of Eq. 19, the target of output +1, centidegrees; above `min` in every
+    /// accepted model's joint table.
     pub max: i16,
 }
 

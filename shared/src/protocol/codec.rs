@@ -19,18 +19,37 @@ use super::types::{
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
 pub enum DecodeError {
     /// A 29-bit frame: the protocol uses base IDs only.
-    ExtendedId { id: u32 },
+    ExtendedId {
+        /// The frame's 29-bit ID.
+        id: u32,
+    },
     /// A remote (RTR) frame: the protocol never requests data.
-    RemoteFrame { id: u16 },
+    RemoteFrame {
+        /// The frame's 11-bit ID.
+        id: u16,
+    },
     /// A base ID the protocol does not define.
-    UnknownId { id: u16 },
+    UnknownId {
+        /// The frame's 11-bit ID.
+        id: u16,
+    },
     /// The data length differs from the frame's fixed DLC.
-    WrongLength { id: u16, expected: u8, found: u8 },
+    WrongLength {
+        /// The frame's 11-bit ID.
+        id: u16,
+        /// The DLC its layout fixes, bytes.
+        expected: u8,
+        /// The frame's DLC, bytes.
+        found: u8,
+    },
     /// A field holds a value the protocol does not define (an unknown enum value, or
     /// reserved bits set); `signal` is its DBC name (`"Reserved"` for reserved bits).
     BadValue {
+        /// The frame's 11-bit ID.
         id: u16,
+        /// The field's DBC signal name.
         signal: &'static str,
+        /// The field's raw value as received.
         raw: u32,
     },
 }

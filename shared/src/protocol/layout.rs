@@ -19,28 +19,43 @@ pub mod fields {
     /// Controller and hand fault frames.
     pub mod fault {
         use super::Field;
+        /// Byte 0: the [`FaultReason`](crate::protocol::FaultReason).
         pub const REASON: Field = Field::byte(0);
+        /// Byte 1: the reason's detail (channel, joint, group, node or sub-code), or
+        /// [`DETAIL_NONE`](crate::protocol::DETAIL_NONE).
         pub const DETAIL: Field = Field::byte(1);
+        /// Byte 2: the sender's [`NodeState`](crate::protocol::NodeState) after the fault.
         pub const STATE: Field = Field::byte(2);
+        /// Byte 3: fault counter, +1 per fault frame, wrapping.
         pub const COUNTER: Field = Field::byte(3);
+        /// Bytes 4–5: the reason's value, `u16` (e.g. ms since the last frame).
         pub const VALUE: Field = Field::unsigned(32, 16);
     }
 
     /// Controller heartbeat.
     pub mod controller_heartbeat {
         use super::Field;
+        /// Byte 0: the controller's [`NodeState`](crate::protocol::NodeState).
         pub const STATE: Field = Field::byte(0);
+        /// Byte 1: rolling counter, +1 per heartbeat, wrapping.
         pub const COUNTER: Field = Field::byte(1);
+        /// Byte 2: the [`ModelSlot`](crate::protocol::ModelSlot) the controller runs.
         pub const ACTIVE_SLOT: Field = Field::byte(2);
+        /// Byte 3: [`PROTOCOL_VERSION`](crate::protocol::PROTOCOL_VERSION).
         pub const PROTOCOL_VERSION: Field = Field::byte(3);
+        /// Bytes 4–7: [`IMAGE_CRC`](crate::protocol::IMAGE_CRC) of the active model image,
+        /// `u32` (0 without a model).
         pub const MODEL_CRC32: Field = Field::unsigned(32, 32);
     }
 
     /// Hand heartbeat.
     pub mod hand_heartbeat {
         use super::Field;
+        /// Byte 0: the hand's [`NodeState`](crate::protocol::NodeState).
         pub const STATE: Field = Field::byte(0);
+        /// Byte 1: rolling counter, +1 per heartbeat, wrapping.
         pub const COUNTER: Field = Field::byte(1);
+        /// Byte 2: [`PROTOCOL_VERSION`](crate::protocol::PROTOCOL_VERSION).
         pub const PROTOCOL_VERSION: Field = Field::byte(2);
     }
 
@@ -72,19 +87,23 @@ pub mod fields {
         pub const FAULTY: [Field; TOUCH_COUNT] = bit_row(8);
         /// Bits above the sensors in bytes 0 and 1: must be 0.
         pub const RESERVED: [Field; 2] = [Field::unsigned(5, 3), Field::unsigned(13, 3)];
+        /// Byte 2: rolling counter, +1 per frame, wrapping.
         pub const COUNTER: Field = Field::byte(2);
     }
 
     /// Transfer begin and end (the same layout).
     pub mod transfer_begin_end {
         use super::Field;
+        /// Bytes 0–3: image size in bytes, `u32`.
         pub const SIZE: Field = Field::unsigned(0, 32);
+        /// Bytes 4–7: [`IMAGE_CRC`](crate::protocol::IMAGE_CRC) of the image, `u32`.
         pub const CRC32: Field = Field::unsigned(32, 32);
     }
 
     /// Transfer data segment.
     pub mod transfer_data {
         use super::Field;
+        /// Bytes 0–1: the segment's sequence number, `u16`.
         pub const SEQ: Field = Field::unsigned(0, 16);
         /// Image byte `6·seq + k` at byte `2 + k`.
         pub const DATA: [Field; 6] = [
@@ -100,18 +119,29 @@ pub mod fields {
     /// Transfer acknowledge.
     pub mod transfer_ack {
         use super::Field;
+        /// Byte 0: the [`AckStatus`](crate::protocol::AckStatus).
         pub const STATUS: Field = Field::byte(0);
+        /// Byte 1: segments the flasher may send from `NEXT_SEQ` on (0 = wait).
         pub const WINDOW: Field = Field::byte(1);
+        /// Bytes 2–3: the next sequence number expected, `u16`.
         pub const NEXT_SEQ: Field = Field::unsigned(16, 16);
+        /// Bytes 4–7: the CRC-32, `u32`: the announced one in Ready and Progress, the
+        /// computed one in Complete.
         pub const CRC32: Field = Field::unsigned(32, 32);
     }
 
     /// Transfer abort (both directions).
     pub mod transfer_abort {
         use super::Field;
+        /// Byte 0: the [`AbortReason`](crate::protocol::AbortReason).
         pub const REASON: Field = Field::byte(0);
+        /// Byte 1: the reason's sub-code (e.g. the model decoder's reason), or
+        /// [`DETAIL_NONE`](crate::protocol::DETAIL_NONE).
         pub const DETAIL: Field = Field::byte(1);
+        /// Bytes 2–3: the next sequence number, `u16`.
         pub const NEXT_SEQ: Field = Field::unsigned(16, 16);
+        /// Bytes 4–7: the reason's value, `u32` (computed CRC, size limit, flash offset, or
+        /// 0).
         pub const VALUE: Field = Field::unsigned(32, 32);
     }
 }
@@ -133,12 +163,15 @@ pub enum Timing {
 pub struct SignalLayout {
     /// DBC signal name (unique within its frame).
     pub name: &'static str,
+    /// Where the raw value sits in the payload.
     pub field: Field,
     /// Physical value = raw · factor (no offset anywhere in this protocol).
     pub factor: f64,
-    /// Physical range (DBC `[min|max]`).
+    /// Physical range (DBC `[min|max]`): its lower end, in `unit`.
     pub min: f64,
+    /// The physical range's upper end, in `unit`.
     pub max: f64,
+    /// DBC unit string (empty for a unitless signal).
     pub unit: &'static str,
     /// Value table (DBC `VAL_`) for enumerated signals, else empty.
     pub values: &'static [(u8, &'static str)],
@@ -208,12 +241,17 @@ impl SignalLayout {
 pub struct FrameLayout {
     /// DBC message name.
     pub name: &'static str,
+    /// 11-bit base ID ([`id`]).
     pub id: u16,
     /// Data length code: every frame of this ID has exactly this many bytes.
     pub dlc: u8,
+    /// The one node that sends this ID.
     pub sender: Node,
+    /// The nodes that read it (DBC receivers).
     pub receivers: &'static [Node],
+    /// When it is sent.
     pub timing: Timing,
+    /// Its signals, in payload order.
     pub signals: &'static [SignalLayout],
 }
 
@@ -239,6 +277,7 @@ const FAULT_SIGNALS: &[SignalLayout] = {
     ]
 };
 
+/// The controller's fault report ([`id::CONTROLLER_FAULT`], payload [`fields::fault`]).
 pub const CONTROLLER_FAULT: FrameLayout = FrameLayout {
     name: "ControllerFault",
     id: id::CONTROLLER_FAULT,
@@ -249,6 +288,7 @@ pub const CONTROLLER_FAULT: FrameLayout = FrameLayout {
     signals: FAULT_SIGNALS,
 };
 
+/// The hand's fault report ([`id::HAND_FAULT`], payload [`fields::fault`]).
 pub const HAND_FAULT: FrameLayout = FrameLayout {
     name: "HandFault",
     id: id::HAND_FAULT,
@@ -257,6 +297,8 @@ pub const HAND_FAULT: FrameLayout = FrameLayout {
     ..CONTROLLER_FAULT
 };
 
+/// The controller's heartbeat ([`id::CONTROLLER_HEARTBEAT`], payload
+/// [`fields::controller_heartbeat`]).
 pub const CONTROLLER_HEARTBEAT: FrameLayout = FrameLayout {
     name: "ControllerHeartbeat",
     id: id::CONTROLLER_HEARTBEAT,
@@ -276,6 +318,7 @@ pub const CONTROLLER_HEARTBEAT: FrameLayout = FrameLayout {
     },
 };
 
+/// The hand's heartbeat ([`id::HAND_HEARTBEAT`], payload [`fields::hand_heartbeat`]).
 pub const HAND_HEARTBEAT: FrameLayout = FrameLayout {
     name: "HandHeartbeat",
     id: id::HAND_HEARTBEAT,
@@ -391,6 +434,7 @@ const FAULTY_SIGNAL_NAMES: [&str; TOUCH_COUNT] = [
     "Faulty_little",
 ];
 
+/// The hand's fingertip sensors ([`id::TOUCH`], payload [`fields::touch`]).
 pub const TOUCH: FrameLayout = FrameLayout {
     name: "Touch",
     id: id::TOUCH,
@@ -427,6 +471,8 @@ const TRANSFER_BEGIN_END_SIGNALS: &[SignalLayout] = {
     ]
 };
 
+/// The flasher's transfer request ([`id::TRANSFER_BEGIN`], payload
+/// [`fields::transfer_begin_end`]).
 pub const TRANSFER_BEGIN: FrameLayout = FrameLayout {
     name: "TransferBegin",
     id: id::TRANSFER_BEGIN,
@@ -437,6 +483,8 @@ pub const TRANSFER_BEGIN: FrameLayout = FrameLayout {
     signals: TRANSFER_BEGIN_END_SIGNALS,
 };
 
+/// One 6-byte image segment from the flasher ([`id::TRANSFER_DATA`], payload
+/// [`fields::transfer_data`]).
 pub const TRANSFER_DATA: FrameLayout = FrameLayout {
     name: "TransferData",
     id: id::TRANSFER_DATA,
@@ -455,6 +503,8 @@ pub const TRANSFER_DATA: FrameLayout = FrameLayout {
     ..TRANSFER_BEGIN
 };
 
+/// The flasher's end of transfer, repeating Begin's values ([`id::TRANSFER_END`], payload
+/// [`fields::transfer_begin_end`]).
 pub const TRANSFER_END: FrameLayout = FrameLayout {
     name: "TransferEnd",
     id: id::TRANSFER_END,
@@ -471,6 +521,8 @@ const TRANSFER_ABORT_SIGNALS: &[SignalLayout] = {
     ]
 };
 
+/// The flasher's abort ([`id::TRANSFER_ABORT_FROM_FLASHER`], payload
+/// [`fields::transfer_abort`]).
 pub const TRANSFER_ABORT_FROM_FLASHER: FrameLayout = FrameLayout {
     name: "TransferAbortFromFlasher",
     id: id::TRANSFER_ABORT_FROM_FLASHER,
@@ -478,6 +530,8 @@ pub const TRANSFER_ABORT_FROM_FLASHER: FrameLayout = FrameLayout {
     ..TRANSFER_BEGIN
 };
 
+/// The controller's reply to the flasher ([`id::TRANSFER_ACK`], payload
+/// [`fields::transfer_ack`]).
 pub const TRANSFER_ACK: FrameLayout = FrameLayout {
     name: "TransferAck",
     id: id::TRANSFER_ACK,
@@ -496,6 +550,8 @@ pub const TRANSFER_ACK: FrameLayout = FrameLayout {
     },
 };
 
+/// The controller's abort ([`id::TRANSFER_ABORT_FROM_CONTROLLER`], payload
+/// [`fields::transfer_abort`]).
 pub const TRANSFER_ABORT_FROM_CONTROLLER: FrameLayout = FrameLayout {
     name: "TransferAbortFromController",
     id: id::TRANSFER_ABORT_FROM_CONTROLLER,

@@ -11,9 +11,13 @@ use super::types::{
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
 pub enum Message {
+    /// Controller → hand and flasher: a fault, or that its faults cleared.
     ControllerFault(Fault),
+    /// Hand → controller and flasher: a fault, or that its faults cleared.
     HandFault(Fault),
+    /// Controller → hand and flasher, every [`HEARTBEAT_PERIOD_MS`](super::HEARTBEAT_PERIOD_MS).
     ControllerHeartbeat(ControllerHeartbeat),
+    /// Hand → controller and flasher, every [`HEARTBEAT_PERIOD_MS`](super::HEARTBEAT_PERIOD_MS).
     HandHeartbeat(HandHeartbeat),
     /// Controller → hand, every tick.
     JointTargets(JointAngles),
@@ -21,11 +25,17 @@ pub enum Message {
     JointStates(JointAngles),
     /// Hand → controller, every tick.
     Touch(Touch),
+    /// Flasher → controller: start a model transfer.
     TransferBegin(TransferBegin),
+    /// Flasher → controller: one image segment.
     TransferData(TransferData),
+    /// Flasher → controller: all segments sent.
     TransferEnd(TransferEnd),
+    /// Flasher → controller: the flasher gives up the transfer.
     TransferAbortFromFlasher(TransferAbort),
+    /// Controller → flasher: flow control and completion.
     TransferAck(TransferAck),
+    /// Controller → flasher: the controller refuses or ends the transfer.
     TransferAbortFromController(TransferAbort),
 }
 

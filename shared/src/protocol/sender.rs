@@ -28,7 +28,10 @@ use super::types::{
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
 pub enum SenderError {
     /// More bytes than the protocol can number ([`MAX_IMAGE_BYTES`]).
-    TooLarge { size: usize },
+    TooLarge {
+        /// The image's length, bytes.
+        size: usize,
+    },
 }
 
 /// How a transfer ended.
@@ -37,7 +40,10 @@ pub enum SenderError {
 pub enum SendOutcome {
     /// The controller stored, verified and activated the image; `crc` is the CRC-32C it
     /// computed (equal to the image's unless the bus corrupted it undetected).
-    Complete { crc: u32 },
+    Complete {
+        /// The CRC-32C the controller computed over the stored image.
+        crc: u32,
+    },
     /// The controller refused: its reason, detail and value.
     Aborted(TransferAbort),
     /// No answer after [`MAX_RETRIES`] resends.
@@ -52,9 +58,11 @@ pub enum SendOutcome {
 pub struct SendProgress {
     /// Segments the controller acknowledged as stored.
     pub acked_segments: u32,
+    /// Segments of the whole image ([`segment_count`]).
     pub segments: u32,
     /// Image bytes acknowledged (at most `size`).
     pub acked_bytes: u32,
+    /// The image's length, bytes.
     pub size: u32,
 }
 
@@ -281,6 +289,7 @@ impl<'a> Sender<'a> {
         }
     }
 
+    /// How far the transfer is, by the controller's acks.
     pub fn progress(&self) -> SendProgress {
         let bytes = u64::from(self.acked) * super::SEGMENT_BYTES as u64;
         SendProgress {

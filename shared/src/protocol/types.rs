@@ -78,7 +78,9 @@ wire_enum! {
     pub enum ModelSlot {
         /// No valid model: the controller stays in safe-hold.
         None = 0,
+        /// Slot A.
         A = 1,
+        /// Slot B.
         B = 2,
     }
 }
@@ -217,7 +219,9 @@ impl JointGroup {
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
 pub struct JointAngles {
+    /// Which four joints: the frame's ID.
     pub group: JointGroup,
+    /// The group's angles in joint order, centidegrees.
     pub centideg: [i16; JOINTS_PER_FRAME],
 }
 
@@ -309,9 +313,11 @@ pub struct Touch {
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
 pub struct ControllerHeartbeat {
+    /// What the controller is doing.
     pub state: NodeState,
     /// Increments (wrapping) with every heartbeat.
     pub counter: u8,
+    /// The slot whose model the controller runs ([`ModelSlot::None`] without one).
     pub active_slot: ModelSlot,
     /// [`super::PROTOCOL_VERSION`] of the sender.
     pub protocol_version: u8,
@@ -324,6 +330,7 @@ pub struct ControllerHeartbeat {
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
 pub struct HandHeartbeat {
+    /// What the hand is doing.
     pub state: NodeState,
     /// Increments (wrapping) with every heartbeat.
     pub counter: u8,
@@ -335,6 +342,7 @@ pub struct HandHeartbeat {
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
 pub struct Fault {
+    /// What happened; it says what `detail` and `value` hold.
     pub reason: FaultReason,
     /// Channel, joint, group, node or sub-code as the reason says; else [`DETAIL_NONE`].
     pub detail: u8,
@@ -361,7 +369,9 @@ pub struct TransferBegin {
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
 pub struct TransferData {
+    /// The segment's number, `0..`[`MAX_SEGMENTS`](super::MAX_SEGMENTS).
     pub seq: u16,
+    /// Image bytes `6·seq .. 6·seq + 6` (zeros past the end of the image).
     pub bytes: [u8; super::SEGMENT_BYTES],
 }
 
@@ -370,7 +380,9 @@ pub struct TransferData {
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
 pub struct TransferEnd {
+    /// Image length in bytes, as in `Begin`.
     pub size: u32,
+    /// [`super::IMAGE_CRC`] of the whole image, as in `Begin`.
     pub crc32: u32,
 }
 
@@ -378,6 +390,7 @@ pub struct TransferEnd {
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
 pub struct TransferAck {
+    /// What is acknowledged.
     pub status: AckStatus,
     /// Segments the flasher may send from `next_seq` on before it waits for the next
     /// ack; 0 = wait (the controller is busy, e.g. writing flash).
@@ -396,6 +409,7 @@ pub struct TransferAck {
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
 pub struct TransferAbort {
+    /// Why; it says what `detail` and `value` hold.
     pub reason: AbortReason,
     /// Sub-code as the reason says, else [`DETAIL_NONE`].
     pub detail: u8,
