@@ -9,6 +9,25 @@
 //! - [`limits`]: the clamp and rate limit every joint target passes, in firmware and trainer;
 //! - [`model`]: the model file format;
 //! - [`protocol`]: the CAN protocol between controller and hand.
+//!
+//! # Dual paths
+//!
+//! Where the firmware's instruction budgets (per control tick and per sample without a
+//! tick: `BUDGETS` in xtask/src/fw/bench.rs, checked by `cargo xtask fw bench`) need a
+//! faster form of a formula, the fast form and a plainer reference are both kept, and a test
+//! proves them bit for bit equal. Shared tests run under `cargo test -p myogrip-shared`; the
+//! firmware's run on the target under QEMU (`cargo xtask fw test`, binary `qemu_vectors`).
+//!
+//! | fast path | reference | where | equivalence test |
+//! | --- | --- | --- | --- |
+//! | `DspLayer`: one `asm!` block per layer (`LDM` + `SMLALD`, the 32-bit tanh) | [`PortableLayer`](network::PortableLayer) | firmware/src/controller/dsp.rs; network/fixed_net.rs | `dsp_layer_equals_portable_layer` (firmware/src/bin/qemu_vectors.rs) |
+//! | `limit_targets`: Eq. 19, rate limit and clamp two joints at a time in `asm!` | [`limits::limited_targets`] | firmware/src/controller/dsp.rs; limits.rs | `dsp_targets_equal_shared_targets` (firmware/src/bin/qemu_vectors.rs) |
+//! | [`FeatureScaler`](emg::FeatureScaler): [`ClampedMultiplier`](emg::ClampedMultiplier), high word and no 64-bit shift | [`FrameScaler::feature`](emg::FrameScaler::feature): [`Multiplier::apply`](emg::Multiplier::apply), then the clamp | emg/iemg.rs | `feature_scaler_equals_frame_scaler`, `clamped_multiplier_equals_apply_then_min` (emg/iemg.rs) |
+//! | tanh word path `tanh_act_word` (32-bit, shifts [`WORD_PATH_SHIFTS`](network::WORD_PATH_SHIFTS)) | tanh wide path `tanh_act_wide` (64-bit, any shift) | network/tanh.rs | `word_path_equals_wide_path` (network/tanh.rs) |
+//! | high-pass kernel `HighpassTaps::step` (high word of 4× the accumulator) | `reference_step`, a test function (`i64` accumulator, rounding shift by 30, `i64` clamp) | emg/highpass.rs | `kernel_equals_the_reference_formula_on_random_and_extreme_states`, `kernel_equals_the_reference_formula_for_every_input_sum`, `streams_equal_the_reference_formula` (emg/highpass.rs) |
+//! | [`PackedNet`](network::PackedNet): packed rows in RAM, a [`PackedLayer`](network::PackedLayer) kernel | [`NetworkQ`](network::NetworkQ): the model file's rows, borrowed (flash on the MCU) | network/fixed_net.rs | `packed_steps_equal_file_steps_bit_for_bit` (network/tests.rs) |
+//!
+//! Paths without a directory are under shared/src/.
 #![cfg_attr(not(test), no_std)]
 #![forbid(unsafe_code)]
 #![deny(missing_docs)]
