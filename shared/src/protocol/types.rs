@@ -369,7 +369,8 @@ pub struct TransferBegin {
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
 pub struct TransferData {
-    /// The segment's number, `0..`[`MAX_SEGMENTS`](super::MAX_SEGMENTS).
+    /// The segment's number; a valid one is below [`segment_count`](super::segment_count) of the
+    /// image.
     pub seq: u16,
     /// Image bytes `6·seq .. 6·seq + 6` (zeros past the end of the image).
     pub bytes: [u8; super::SEGMENT_BYTES],
