@@ -117,7 +117,7 @@ pub(crate) fn tanh_act(acc: i64, frac_bits: u32) -> i16 {
 
 /// The layer weight shifts whose neurons take the 32-bit path: for them `tanh_act` is
 /// `±ACT_ONE` if the accumulator does not fit i32 or `x23 = |acc| >> (shift - 9)` is at
-/// least `(TANH_TABLE.len() - 1) · 2^16`, else the interpolation of [`interpolate_q2_14`]
+/// least `(TANH_TABLE.len() - 1) · 2^16`, else the interpolation of `interpolate_q2_14`
 /// at `x23`, negated for a negative accumulator (what a kernel may rely on).
 pub const WORD_PATH_SHIFTS: core::ops::RangeInclusive<u8> =
     (WORD_MIN_FRAC_BITS - ACT_FRAC_BITS) as u8..=(WORD_MAX_FRAC_BITS - ACT_FRAC_BITS) as u8;
