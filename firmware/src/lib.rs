@@ -2,11 +2,14 @@
 //!
 //! - [`controller`]: the hardware-independent core — EMG sampling, network tick, CAN joint
 //!   bus, A/B model updates, fault states — generic over small traits, tested on the host.
+//! - [`kernels`]: the Cortex-M4 kernels of the tick (network layers, targets), shared's
+//!   portable code on any other CPU.
 //! - `boards` (MCU builds only): the QEMU `mps2-an386` board used by the on-target tests
 //!   and the real STM32 board.
 #![cfg_attr(not(test), no_std)]
 
 pub mod controller;
+pub mod kernels;
 
 #[cfg(target_os = "none")]
 pub mod boards;

@@ -11,7 +11,7 @@ use myogrip_firmware::boards::qemu::hand::ScriptedHand;
 use myogrip_firmware::boards::qemu::harness::{self, Outcome, Test};
 use myogrip_firmware::boards::qemu::{DEVICE, QemuFlash, boot_with, sample_time_us};
 use myogrip_firmware::controller::DeviceConfig;
-use myogrip_firmware::controller::dsp::{DspLayer, UNROLLED, WordAligned, limit_targets};
+use myogrip_firmware::kernels::{DspLayer, UNROLLED, WordAligned, limit_targets};
 use myogrip_firmware::{ensure, ensure_eq, ensure_ok};
 use myogrip_shared::emg::{FeatureExtractor, TickSchedule};
 use myogrip_shared::fixed::ACT_ONE;

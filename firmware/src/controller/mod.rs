@@ -29,8 +29,8 @@
 //! - [`Controller::on_sample`] (per ADC sample): shared's feature chain, then shared's tick
 //!   schedule on the model's sample indices (the trainer's); on a tick: one network step
 //!   with the latest feature frame and touch state, Eq. 19 targets, clamp and rate limit
-//!   (the network's layers and the targets on the Cortex-M4 kernels of [`dsp`] where they
-//!   apply), the four joint-target frames handed to the bus (behind any frames still
+//!   (the network's layers and the targets on the Cortex-M4 kernels of [`crate::kernels`]
+//!   where they apply), the four joint-target frames handed to the bus (behind any frames still
 //!   queued). Returns whether it ticked.
 //! - [`Controller::poll`] (main loop): bus-off check and recovery, up to
 //!   [`RX_FRAMES_PER_POLL`] received frames ([`Controller::on_frame`]), the transfer's idle
@@ -72,7 +72,6 @@
 //! copied into shared's packed layout ([`MAX_PACKED_GROUPS`]), which the tick's network
 //! step reads, with the network state ([`NetState`]) kept in the active model.
 pub mod compat;
-pub mod dsp;
 mod faults;
 pub mod ports;
 pub mod safety;
@@ -101,8 +100,8 @@ use myogrip_shared::joints::JOINT_COUNT;
 use myogrip_shared::network::{MAX_HIDDEN, MAX_OUTPUTS, NetState, PACK_LANES, PackedNet};
 use myogrip_shared::protocol::{self, DETAIL_NONE, FaultReason, Message, ModelSlot, NodeState};
 
+use crate::kernels::WordAligned;
 use boot::idle_schedule;
-use dsp::WordAligned;
 use emg_monitor::EmgMonitor;
 
 /// The RAM copy of the active model image. 4 KiB holds the default topology (30 hidden,
@@ -124,7 +123,7 @@ pub const TX_QUEUE_LEN: usize = 16;
 /// frame storm (at 1 Mbit/s about 15 frames arrive per ms).
 pub const RX_FRAMES_PER_POLL: usize = 32;
 
-/// Packed weights on a word boundary, as the network kernel's `LDM` needs ([`dsp`]).
+/// Packed weights on a word boundary, as the network kernel's `LDM` needs ([`crate::kernels`]).
 #[repr(C, align(4))]
 struct PackedWeights([[i16; PACK_LANES]; MAX_PACKED_GROUPS]);
 
@@ -167,7 +166,7 @@ pub struct Controller<B: CanBus, F, W> {
     /// Touch bits fed to the network (touched and not faulty).
     touch: u8,
     measured: [i16; JOINT_COUNT],
-    /// On a word boundary for the targets kernel ([`dsp::limit_targets`]).
+    /// On a word boundary for the targets kernel ([`kernels::limit_targets`](crate::kernels::limit_targets)).
     targets: WordAligned<[i16; JOINT_COUNT]>,
     last_tick_us: u64,
     last_touch_us: u64,

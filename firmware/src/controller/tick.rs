@@ -8,9 +8,9 @@ use myogrip_shared::joints::{JOINT_COUNT, TOUCH_COUNT};
 use myogrip_shared::network::NetworkError;
 use myogrip_shared::protocol::{self, JointAngles, Message};
 
-use super::dsp::{self, DspLayer};
 use super::tx::{FLUSH_ATTEMPTS, transmit_counted};
 use super::{BusHealth, CanBus, Controller, FaultSet, ModelFlash, Watchdog, safety};
+use crate::kernels::{self, DspLayer};
 
 impl<B, F, W> Controller<B, F, W>
 where
@@ -161,13 +161,13 @@ where
             return None;
         };
         match <&[i16; JOINT_COUNT]>::try_from(outputs) {
-            Ok(y) => dsp::limit_targets(&mut self.targets, y, self.step_limit),
+            Ok(y) => kernels::limit_targets(&mut self.targets, y, self.step_limit),
             Err(_) => {
                 let mut y = [0i16; JOINT_COUNT];
                 for (dst, src) in y.iter_mut().zip(outputs) {
                     *dst = *src;
                 }
-                dsp::limit_targets(&mut self.targets, &y, self.step_limit);
+                kernels::limit_targets(&mut self.targets, &y, self.step_limit);
             }
         }
         None
