@@ -10,7 +10,8 @@
 //! - `health`: bus-off, the hand's timeouts, fault reports, heartbeat, watchdog;
 //! - `emg_monitor`: flat and saturated EMG channels;
 //! - `transfer` and [`slots`]: the model update service and the slot layout on flash;
-//!   [`compat`], [`safety`], [`faults`](FaultSet): the device check, limits, fault state.
+//!   [`compat`], [`safety`], [`faults`](FaultSet): the device check, limits, fault state;
+//! - `sim` (Cargo feature `sim`, and the crate's own tests): the simulated ports.
 //!
 //! # How a board runs it
 //!
@@ -75,6 +76,7 @@ pub mod compat;
 mod faults;
 pub mod ports;
 pub mod safety;
+#[cfg(any(test, feature = "sim"))]
 pub mod sim;
 pub mod slots;
 mod transfer;

@@ -1,4 +1,6 @@
-//! Simulated ports for host tests (and usable on any target: no std, no alloc).
+//! Simulated ports for host tests (and usable on any target: no std, no alloc), behind the
+//! Cargo feature `sim` (as embassy gates its `mock-driver`): the QEMU board, hil-sim and
+//! the crate's own tests enable it; a real board's image never contains them.
 //!
 //! - [`SimFlash`]: NOR flash in RAM that behaves like NOR (erase to `0xFF`, programming
 //!   only clears bits, a word programmed twice is counted as a violation) with a power cut
