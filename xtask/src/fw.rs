@@ -2,8 +2,10 @@
 //! tests under QEMU `mps2-an386`, count executed instructions.
 //!
 //! - `fw build [--board qemu|stm32] [--release]`: every binary of the board (the board's
-//!   Cargo feature selects them through `required-features`), with Debian's Rust and
-//!   `-Zbuild-std=core` ([`nostd::debian_cargo`]); linker scripts in `.cargo/config.toml`.
+//!   Cargo feature selects them through `required-features`), built in the firmware's own
+//!   workspace (`firmware/`: its `.cargo/config.toml` has the target, linker scripts and
+//!   flags, its `Cargo.toml` the release profile) with rustup's pinned toolchain if it has
+//!   the thumb target, else Debian's Rust and `-Zbuild-std=core` ([`Toolchain`]).
 //! - `fw test`: builds the QEMU board in release and runs each test binary under QEMU with
 //!   a hard timeout; defmt over semihosting is decoded with `defmt-print`. Each binary
 //!   prints `suite NAME: N tests`, a line per test and a closing count; a test without a
@@ -15,7 +17,7 @@ use std::time::{Duration, Instant};
 
 use anyhow::{Context, Result, bail};
 
-use crate::nostd::{TARGET, debian_cargo};
+use crate::toolchain::{TARGET, Toolchain, firmware_dir};
 use crate::{setup, sh};
 
 mod bench;
@@ -66,18 +68,13 @@ const TEST_BINS: &[(&str, &[&str])] = &[
 ];
 /// Wall-clock limit of one QEMU run; the slowest suite takes a few seconds.
 const RUN_TIMEOUT: Duration = Duration::from_secs(60);
-/// Release settings of firmware builds: fat LTO and one codegen unit let LLVM inline the
-/// shared crate into the controller and drop what the image does not use. The compiler's
-/// runtime (soft-float f64 for the filter design, memcpy/memset, 64-bit division) is built
-/// for size: measured on the QEMU image, flash -628 B and the tick 29 instructions faster
-/// (its small copies take the short path).
-const FIRMWARE_RELEASE: &[&str] = &[
-    "profile.release.lto=\"fat\"",
-    "profile.release.codegen-units=1",
-    "profile.release.package.compiler_builtins.opt-level=\"s\"",
-];
-/// The defmt log level compiled in (every build uses the same, so none rebuilds another).
-const DEFMT_LOG: &str = "info";
+/// Where `core` is built from source: the compiler's runtime (soft-float f64 for the filter
+/// design, memcpy/memset, 64-bit division) is built for size, which on the QEMU image is
+/// smaller and makes the tick faster (its small copies take the short path). The rest of
+/// a release (fat LTO, one codegen unit) is firmware/Cargo.toml's profile.
+const BUILD_STD_RELEASE: &str = "profile.release.package.compiler_builtins.opt-level=\"s\"";
+/// The firmware workspace's package of the boards' images (firmware/images).
+const IMAGES_PACKAGE: &str = "myogrip-images";
 
 pub fn run(args: &[String]) -> Result<()> {
     match args.first().map(String::as_str) {
@@ -128,33 +125,30 @@ pub fn target_dir() -> PathBuf {
 
 /// Builds every binary of `board`; returns the folder holding the ELF files.
 pub fn build(board: &Board, release: bool) -> Result<PathBuf> {
-    let manifest = std::fs::read_to_string(sh::root().join("firmware/Cargo.toml"))
-        .context("reading firmware/Cargo.toml")?;
+    let manifest_path = firmware_dir().join("images/Cargo.toml");
+    let manifest = std::fs::read_to_string(&manifest_path)
+        .with_context(|| format!("reading {}", manifest_path.display()))?;
     if !manifest.contains(&format!("required-features = [\"{}\"]", board.feature)) {
         bail!(
-            "board `{}` has no binaries yet: no [[bin]] in firmware/Cargo.toml requires `{}`",
+            "board `{}` has no binaries yet: no [[bin]] in firmware/images/Cargo.toml requires `{}`",
             board.name,
             board.feature
         );
     }
-    let mut cmd = debian_cargo();
-    cmd.args([
-        "build",
-        "-p",
-        "myogrip-firmware",
-        "--bins",
-        "-Zbuild-std=core",
-    ])
-    .args(["--target", TARGET, "--features", board.feature])
-    .arg("--target-dir")
-    .arg(target_dir())
-    .env("DEFMT_LOG", DEFMT_LOG);
+    let toolchain = Toolchain::detect();
+    println!("fw build: {}", toolchain.describe());
+    let mut cmd = toolchain.cargo();
+    cmd.args(["build", "-p", IMAGES_PACKAGE, "--bins"])
+        .args(toolchain.std_args())
+        .args(["--target", TARGET, "--features", board.feature])
+        .arg("--target-dir")
+        .arg(target_dir())
+        .arg("--config")
+        .arg(remap_root());
     if release {
         cmd.arg("--release");
-        // What a firmware release is built with (cargo's own flags, so the workspace's
-        // profiles stay the host's): whole-program optimisation across crates.
-        for setting in FIRMWARE_RELEASE {
-            cmd.args(["--config", setting]);
+        if toolchain.builds_std() {
+            cmd.args(["--config", BUILD_STD_RELEASE]);
         }
         cmd.arg("--config").arg(format!(
             "profile.release.opt-level={}",
@@ -164,6 +158,15 @@ pub fn build(board: &Board, release: bool) -> Result<PathBuf> {
     sh::run(&mut cmd)?;
     let profile = if release { "release" } else { "debug" };
     Ok(target_dir().join(TARGET).join(profile))
+}
+
+/// A rustflag (added to firmware/.cargo/config.toml's) that names the files outside
+/// `firmware/` (`shared/`) relative to the repository, as cargo names those inside it
+/// relative to `firmware/`: the panic locations an image holds then do not depend on where
+/// the clone lives (cargo would pass `shared/`'s by absolute path).
+fn remap_root() -> String {
+    let prefix = format!("--remap-path-prefix={}/=", sh::root().display());
+    format!("target.{TARGET}.rustflags=[{prefix:?}]")
 }
 
 /// Runs `elf` under QEMU with semihosting; returns the raw defmt stream, the exit code

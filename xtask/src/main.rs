@@ -9,6 +9,7 @@ mod setup;
 mod sh;
 mod sil;
 mod size;
+mod toolchain;
 
 use std::process::ExitCode;
 
@@ -16,7 +17,7 @@ const USAGE: &str = "\
 usage: cargo xtask <command>
 
 commands:
-  setup         install what is missing (Debian's Rust for Cortex-M, QEMU for Arm, the vcan VM), idempotent
+  setup         install what is missing (a Rust for Cortex-M, QEMU for Arm, the vcan VM), idempotent
   build-nostd   build myogrip-shared for thumbv7em-none-eabihf and print its .text size
   ci            everything CI checks: setup, fmt, clippy, tests, build-nostd, fw, sil
   fw            firmware: `fw build [--board qemu|stm32] [--release]`, `fw test` (QEMU), `fw bench`

@@ -2,8 +2,10 @@
 //!
 //! Facts behind each step (measured on the build machine; the resulting Cortex-M toolchain
 //! is described in firmware/README.md, "Build"):
-//! - no rustup target can be downloaded here, so the Cortex-M build uses Debian's Rust
-//!   (`rustc-web`, with the library source for `-Zbuild-std` and `lld` for linking);
+//! - the Cortex-M build uses rustup's toolchain of firmware/rust-toolchain.toml when it has
+//!   the thumb target (nothing to install); where no rustup target can be downloaded (the
+//!   build machine), Debian's Rust (`rustc-web`, with the library source for `-Zbuild-std`
+//!   and `lld` for linking), see [`crate::toolchain`];
 //! - installing Debian's `qemu-system-arm` would remove the machine's `qemu-utils`, so it is
 //!   unpacked into the tool cache instead and only its libraries are installed.
 //! - the vcan VM of `cargo xtask sil` (x86 QEMU, busybox, Debian's kernel): `sil::vm::ensure`.
@@ -13,6 +15,7 @@ use std::process::Command;
 use anyhow::{Context, Result, bail};
 
 use crate::sh;
+use crate::toolchain::Toolchain;
 
 /// Debian's compiler that can build `core` for thumb targets.
 pub const DEBIAN_RUSTC: &str = "/usr/bin/rustc";
@@ -135,6 +138,12 @@ fn debian_rust_ready() -> bool {
 }
 
 fn ensure_debian_rust(apt: &mut Apt) -> Result<()> {
+    if let Toolchain::Rustup { channel } = Toolchain::detect() {
+        println!(
+            "setup: rustup's {channel} has thumbv7em-none-eabihf: Debian's Rust is not needed"
+        );
+        return Ok(());
+    }
     if debian_rust_ready() {
         println!("setup: Debian's Rust for thumbv7em-none-eabihf is present");
         return Ok(());

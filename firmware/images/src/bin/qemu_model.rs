@@ -11,7 +11,7 @@ use myogrip_shared::model::{
 };
 use myogrip_shared::network::Topology;
 
-const MODEL: &[u8] = include_bytes!("../../../shared/vectors/model.myogrip");
+const MODEL: &[u8] = include_bytes!("../../../../shared/vectors/model.myogrip");
 /// Room for the vectors' model (3472 bytes) and edited copies of it.
 const BUF: usize = 4096;
 

@@ -25,8 +25,8 @@ use myogrip_shared::model::Model;
 use myogrip_shared::network::{NetState, PACK_LANES, PackedNet, Topology, targets_centideg};
 use myogrip_shared::protocol::{JointAngles, Message, RawFrame, encode_raw};
 
-const MODEL: &[u8] = include_bytes!("../../../shared/vectors/model.myogrip");
-const MODEL_LAYERED: &[u8] = include_bytes!("../../../shared/vectors/model-layered.myogrip");
+const MODEL: &[u8] = include_bytes!("../../../../shared/vectors/model.myogrip");
+const MODEL_LAYERED: &[u8] = include_bytes!("../../../../shared/vectors/model-layered.myogrip");
 /// Samples run before measuring, so filters, windows and the hand are in steady state.
 const WARM_UP: u32 = 100;
 /// Samples measured: about 15 ticks.

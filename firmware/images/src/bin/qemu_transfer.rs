@@ -18,7 +18,7 @@ use myogrip_shared::protocol::{
     AbortReason, FaultReason, Message, ModelSlot, NodeState, decode, image_crc32,
 };
 
-const VECTOR_MODEL: &[u8] = include_bytes!("../../../shared/vectors/model.myogrip");
+const VECTOR_MODEL: &[u8] = include_bytes!("../../../../shared/vectors/model.myogrip");
 /// Room for a default-topology model file (3472 bytes with 3 channels).
 const IMAGE: usize = 4096;
 

@@ -14,7 +14,7 @@ use myogrip_firmware::controller::ports::{Clock, EmgAdc};
 use myogrip_shared::protocol::{Message, ModelSlot, NodeState, decode};
 
 /// The default model, embedded at build time (the vectors' model).
-const DEFAULT_MODEL: &[u8] = include_bytes!("../../../shared/vectors/model.myogrip");
+const DEFAULT_MODEL: &[u8] = include_bytes!("../../../../shared/vectors/model.myogrip");
 /// Samples of the EMG the ADC plays ([`qemu::EMG_VECTOR`], 3 channels, 1.5 s).
 const SAMPLES: u32 = 4_002;
 /// Ticks of 10 ms in 4002 samples at 2667.683 Hz.

@@ -37,7 +37,7 @@ fn main() {
 /// real board has. A malformed file fails the build, naming the line.
 fn emg_vector(out: &Path) {
     let manifest = PathBuf::from(std::env::var_os("CARGO_MANIFEST_DIR").expect("cargo sets it"));
-    let path = manifest.join("../shared/vectors/emg.csv");
+    let path = manifest.join("../../shared/vectors/emg.csv");
     println!("cargo:rerun-if-changed={}", path.display());
     let text = std::fs::read_to_string(&path)
         .unwrap_or_else(|e| panic!("reading {}: {e}", path.display()));
@@ -79,13 +79,14 @@ fn emg_vector(out: &Path) {
 
 /// The model file an image embeds as its default (`boards::stm32::model`, by
 /// `include_bytes!(env!("MYOGRIP_MODEL"))`): `MYOGRIP_MODEL` (absolute, or relative to
-/// firmware/) if set, else the shared test vector.
+/// firmware/, the workspace folder) if set, else the shared test vector.
 fn default_model() {
     println!("cargo:rerun-if-env-changed=MYOGRIP_MODEL");
     let manifest = PathBuf::from(std::env::var_os("CARGO_MANIFEST_DIR").expect("cargo sets it"));
+    let workspace = manifest.join("..");
     let path = match std::env::var_os("MYOGRIP_MODEL") {
-        Some(path) => manifest.join(path), // an absolute path replaces the base
-        None => manifest.join("../shared/vectors/model.myogrip"),
+        Some(path) => workspace.join(path), // an absolute path replaces the base
+        None => workspace.join("../shared/vectors/model.myogrip"),
     };
     println!("cargo:rerun-if-changed={}", path.display());
     println!("cargo:rustc-env=MYOGRIP_MODEL={}", path.display());

@@ -61,7 +61,7 @@ pub fn push(dev: &mut Device, msg: Message) {
 // ---- vectors ---------------------------------------------------------------------------
 
 pub fn vectors_dir() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shared/vectors")
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../shared/vectors")
 }
 
 pub fn vector_model() -> Vec<u8> {

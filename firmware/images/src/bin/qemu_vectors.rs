@@ -24,14 +24,14 @@ use myogrip_shared::network::{
 use myogrip_shared::protocol::ModelSlot;
 use myogrip_shared::protocol::{JointAngles, Message, encode_raw};
 
-const MODEL: &[u8] = include_bytes!("../../../shared/vectors/model.myogrip");
-const EMG: &str = include_str!("../../../shared/vectors/emg.csv");
-const FEATURES: &str = include_str!("../../../shared/vectors/features.csv");
-const TICKS: &str = include_str!("../../../shared/vectors/ticks.csv");
-const FRAMES: &str = include_str!("../../../shared/vectors/frames.log");
-const MODEL_LAYERED: &[u8] = include_bytes!("../../../shared/vectors/model-layered.myogrip");
-const TICKS_LAYERED: &str = include_str!("../../../shared/vectors/ticks-layered.csv");
-const FRAMES_LAYERED: &str = include_str!("../../../shared/vectors/frames-layered.log");
+const MODEL: &[u8] = include_bytes!("../../../../shared/vectors/model.myogrip");
+const EMG: &str = include_str!("../../../../shared/vectors/emg.csv");
+const FEATURES: &str = include_str!("../../../../shared/vectors/features.csv");
+const TICKS: &str = include_str!("../../../../shared/vectors/ticks.csv");
+const FRAMES: &str = include_str!("../../../../shared/vectors/frames.log");
+const MODEL_LAYERED: &[u8] = include_bytes!("../../../../shared/vectors/model-layered.myogrip");
+const TICKS_LAYERED: &str = include_str!("../../../../shared/vectors/ticks-layered.csv");
+const FRAMES_LAYERED: &str = include_str!("../../../../shared/vectors/frames-layered.log");
 
 /// One network's vectors: its model, ticks and frames (the EMG and features are shared).
 #[derive(Clone, Copy)]
