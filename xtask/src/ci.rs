@@ -25,7 +25,10 @@ pub fn run() -> Result<()> {
     warn_if_disk_is_short();
     step("setup", &mut setup::run)?;
     step("fmt", &mut || {
-        sh::run(cargo().args(["fmt", "--all", "--check"]))
+        sh::run(cargo().args(["fmt", "--all", "--check"]))?;
+        // The firmware's own workspace (its images; the core is checked above).
+        let firmware = ["--manifest-path", "firmware/Cargo.toml"];
+        sh::run(cargo().args(["fmt", "--all", "--check"]).args(firmware))
     })?;
     step("clippy", &mut || {
         sh::run(cargo().args([
