@@ -12,7 +12,7 @@
 //! - [`buslog`]: the candump log both write.
 //! - [`memory_loop`]: one episode of both on the in-process bus (tests, measurements).
 //!
-//! Why the host board lives here and not in `firmware/src/boards/host`: its EMG source is
+//! Why the host board lives here and not in `firmware/core/src/boards/host`: its EMG source is
 //! the trainer's own sample stream (`myogrip_host::emg_data`), and the firmware crate must
 //! not depend on the trainer (rapier, rayon) nor on SocketCAN; the board is ~150 lines of
 //! glue over the same `Controller`.

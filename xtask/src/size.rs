@@ -41,7 +41,7 @@ pub struct FirmwareMemory {
 
 /// Where RAM starts on every Cortex-M board here (the Armv7-M SRAM region).
 const RAM_BASE: u64 = 0x2000_0000;
-/// The section that holds a board's test input (see firmware/memory/qemu.x).
+/// The section that holds a board's test input (see firmware/core/memory/qemu.x).
 const TEST_DATA: &str = ".test_data";
 
 /// Sums the allocated sections of `path` into flash and RAM.

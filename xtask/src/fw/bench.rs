@@ -28,7 +28,7 @@ use crate::size;
 const START: &str = "myogrip_bench_start";
 const END: &str = "myogrip_bench_end";
 
-/// Kinds of measurement (see firmware/src/bin/qemu_bench.rs).
+/// Kinds of measurement (see firmware/images/src/bin/qemu_bench.rs).
 const SAMPLE: u8 = 0;
 const WINDOW: u8 = 1;
 const TICK: u8 = 2;
