@@ -31,8 +31,8 @@
 //!   schedule on the model's sample indices (the trainer's); on a tick: one network step
 //!   with the latest feature frame and touch state, Eq. 19 targets, clamp and rate limit
 //!   (the network's layers and the targets on the Cortex-M4 kernels of [`crate::kernels`]
-//!   where they apply), the four joint-target frames handed to the bus (behind any frames still
-//!   queued). Returns whether it ticked.
+//!   where they apply), the four joint-target frames handed to the bus (behind any frames
+//!   still queued). Returns whether it ticked.
 //! - [`Controller::poll`] (main loop): bus-off check and recovery, up to
 //!   [`RX_FRAMES_PER_POLL`] received frames ([`Controller::on_frame`]), the transfer's idle
 //!   timeout, the hand's timers, fault frames, the heartbeat every 100 ms, the watchdog,
