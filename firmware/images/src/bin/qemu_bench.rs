@@ -17,16 +17,16 @@ use heapless::Vec;
 use myogrip_firmware::boards::qemu::adc::VectorAdc;
 use myogrip_firmware::boards::qemu::hand::ScriptedHand;
 use myogrip_firmware::boards::qemu::{self, QemuController, QemuFlash, boot, sample_time_us};
-use myogrip_firmware::controller::dsp::DspLayer;
 use myogrip_firmware::controller::ports::EmgAdc;
+use myogrip_firmware::kernels::DspLayer;
 use myogrip_shared::emg::FeatureExtractor;
 use myogrip_shared::joints::JOINT_COUNT;
 use myogrip_shared::model::Model;
 use myogrip_shared::network::{NetState, PACK_LANES, PackedNet, Topology, targets_centideg};
 use myogrip_shared::protocol::{JointAngles, Message, RawFrame, encode_raw};
 
-const MODEL: &[u8] = include_bytes!("../../../shared/vectors/model.myogrip");
-const MODEL_LAYERED: &[u8] = include_bytes!("../../../shared/vectors/model-layered.myogrip");
+const MODEL: &[u8] = include_bytes!("../../../../shared/vectors/model.myogrip");
+const MODEL_LAYERED: &[u8] = include_bytes!("../../../../shared/vectors/model-layered.myogrip");
 /// Samples run before measuring, so filters, windows and the hand are in steady state.
 const WARM_UP: u32 = 100;
 /// Samples measured: about 15 ticks.
