@@ -187,19 +187,7 @@ const HEADER_BYTES: usize = myogrip_shared::model::HEADER_LEN;
 /// The model header of the first 12 bytes, and the length it announces against the
 /// transfer's size.
 fn check_header(head: &[u8], size: u32) -> Result<(), ModelError> {
-    let header = Header::parse(head)?;
-    let total = header.total_len();
-    let have = usize::try_from(size).unwrap_or(usize::MAX);
-    if have < total {
-        return Err(ModelError::Truncated { need: total, have });
-    }
-    if have > total {
-        return Err(ModelError::TrailingBytes {
-            expected: total,
-            have,
-        });
-    }
-    Ok(())
+    Header::parse(head)?.check_len(usize::try_from(size).unwrap_or(usize::MAX))
 }
 
 /// Erases `from..to` one erase unit at a time (each a separate flash operation, as on
