@@ -84,7 +84,7 @@ pub use iemg::{
     Multiplier, iemg_add_f32, iemg_sum_f32, iemg_term, iemg_term_of_magnitude, normalise_f32,
     scale_f32,
 };
-pub use schedule::{ScheduleError, TickSchedule, tick_sample_index};
+pub use schedule::{ScheduleError, TickSchedule, sample_time_us, tick_sample_index};
 
 /// Compile-time maximum of EMG channels (a model uses 1–8).
 pub const MAX_CHANNELS: usize = 8;

@@ -43,6 +43,18 @@ impl core::fmt::Display for ScheduleError {
 
 impl core::error::Error for ScheduleError {}
 
+/// The time of sample `n` (1-based) in µs since sampling began, `n · 10⁹ / rate_mhz`
+/// rounded down: the clock every simulated board and the SIL controller give the core.
+/// A zero rate counts as 1 mHz; saturates at `u64::MAX` (unreachable, as above).
+pub fn sample_time_us(rate_mhz: u32, n: u64) -> u64 {
+    // n = q·rate + r: n·10⁹/rate = q·10⁹ + r·10⁹/rate, with r·10⁹ < 2⁶², so no u128
+    // division (a Cortex-M image would link one for it).
+    let rate = u64::from(rate_mhz.max(1));
+    let (q, r) = (n / rate, n % rate);
+    q.saturating_mul(PER_SAMPLE)
+        .saturating_add(r * PER_SAMPLE / rate)
+}
+
 /// `n_k`, the 1-based sample on which tick `k` fires (0 for `k = 0`); saturates at
 /// `u64::MAX` (unreachable: 2⁶⁴ samples are millennia at any rate).
 pub fn tick_sample_index(rate_mhz: u32, period_us: u32, k: u64) -> u64 {
@@ -174,6 +186,41 @@ impl TickSchedule {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn sample_times_follow_the_rate_and_round_down() {
+        // 2667.683 Hz: one sample lasts 374.857… µs.
+        assert_eq!(sample_time_us(2_667_683, 0), 0);
+        assert_eq!(sample_time_us(2_667_683, 1), 374);
+        assert_eq!(sample_time_us(2_667_683, 2_667_683), 1_000_000_000);
+        assert_eq!(sample_time_us(1_000_000, 3), 3_000);
+        assert_eq!(sample_time_us(0, 1), 1_000_000_000);
+        assert_eq!(sample_time_us(1, u64::MAX), u64::MAX);
+        // The split is exact: the same as the u128 formula.
+        for (rate, n) in [
+            (2_667_683u32, 123_456_789u64),
+            (7, 1 << 40),
+            (u32::MAX, u64::MAX / 3),
+        ] {
+            let wide = u128::from(n) * 1_000_000_000 / u128::from(rate);
+            assert_eq!(
+                u128::from(sample_time_us(rate, n)),
+                wide.min(u128::from(u64::MAX))
+            );
+        }
+    }
+
+    #[test]
+    fn a_tick_fires_on_the_first_sample_whose_time_reaches_it() {
+        for k in 1..200u64 {
+            let n = tick_sample_index(2_667_683, DEFAULT_CONTROL_PERIOD_US, k);
+            let due = k * u64::from(DEFAULT_CONTROL_PERIOD_US);
+            // Sample n is at or after the tick's time (exactly: n·10⁹ ≥ k·period·rate), n − 1
+            // before it.
+            assert!(u128::from(n) * 1_000_000_000 >= u128::from(due) * 2_667_683);
+            assert!(sample_time_us(2_667_683, n - 1) < due);
+        }
+    }
 
     fn agree_over(rate_mhz: u32, period_us: u32, samples: u64) -> TickSchedule {
         let mut s = TickSchedule::new(rate_mhz, period_us).unwrap();

@@ -42,7 +42,7 @@ pub fn boot_with(flash: Flash, config: DeviceConfig, now_us: u64) -> Device {
 
 /// Time of 1-based sample `n` at the paper rate, µs (rounded down).
 pub fn sample_time_us(n: u64) -> u64 {
-    n * 1_000_000_000 / u64::from(RATE_MHZ)
+    myogrip_shared::emg::sample_time_us(RATE_MHZ, n)
 }
 
 /// Everything the controller sent since the last call, decoded.

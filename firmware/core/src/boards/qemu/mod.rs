@@ -73,10 +73,9 @@ pub struct EmgRows {
     pub counts: &'static [u8],
 }
 
-/// Time of 1-based sample `n` at the board's ADC rate, µs (rounded down).
+/// Time of 1-based sample `n` at the board's ADC rate, µs (shared's formula).
 pub fn sample_time_us(n: u64) -> u64 {
-    // n < 2^40 in any run here: the product stays below 2^64.
-    n.saturating_mul(1_000_000_000) / u64::from(DEVICE.rate_mhz)
+    myogrip_shared::emg::sample_time_us(DEVICE.rate_mhz, n)
 }
 
 /// Exit code of a HardFault (the runner reports it as a crash, not as a test count).
