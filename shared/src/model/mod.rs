@@ -72,8 +72,8 @@ pub const CRC_LEN: usize = 4;
 /// The file checksum: CRC-32/ISO-HDLC (zlib's, `cksum -a crc32b`'s).
 pub const CRC: Crc32 = Crc32::new(&crc::CRC_32_ISO_HDLC);
 
-/// docs/method.md §6.1: the 10 ms control step.
-pub const DEFAULT_CONTROL_PERIOD_US: u32 = 10_000;
+/// docs/method.md §6.1: the 10 ms control step (defined with the tick schedule).
+pub use crate::emg::schedule::DEFAULT_CONTROL_PERIOD_US;
 /// Shortest accepted control period: faster than 1 kHz gains the joint motors nothing
 /// and, at a 1 kHz recording, would tick more often than samples arrive.
 pub const MIN_CONTROL_PERIOD_US: u32 = 1_000;
