@@ -94,6 +94,7 @@ mod codec;
 mod field;
 mod frame;
 pub mod id;
+mod incompatibility;
 pub mod layout;
 mod message;
 mod sender;
@@ -103,6 +104,7 @@ mod types;
 pub use codec::{DecodeError, decode, decode_standard, encode, encode_raw};
 pub use field::Field;
 pub use frame::RawFrame;
+pub use incompatibility::Incompatibility;
 pub use layout::{
     CONTROL_CYCLE_FRAMES, FRAMES, FrameLayout, HEARTBEAT_PERIOD_MS, HEARTBEAT_TIMEOUT_MS,
     SignalLayout, Timing, frame_layout,

@@ -38,38 +38,8 @@ impl DeviceConfig {
     };
 }
 
-/// Why a valid model cannot run on this device: the `detail` sub-code of the transfer
-/// abort `Incompatible` and of the fault `ModelIncompatible` is [`Incompatibility::code`].
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-#[cfg_attr(feature = "defmt", derive(defmt::Format))]
-#[repr(u8)]
-pub enum Incompatibility {
-    /// Trained in the `paper` time base (one recorded frame per step), which no device can
-    /// replay in real time (docs/method.md §6.2).
-    PaperTimeBase = 1,
-    /// The model uses more EMG channels than the ADC converts.
-    TooManyChannels = 2,
-    /// The model's sampling rate differs from the ADC's by more than [`RATE_TOLERANCE_PPM`].
-    RateMismatch = 3,
-    /// A TEMG window lasts longer than a control period, so ticks would see the same
-    /// feature frame twice (the `realtime` base feeds the latest complete frame per tick).
-    WindowLongerThanTick = 4,
-    /// The control period is shorter than this device can honour.
-    ControlPeriodTooShort = 5,
-    /// The model was made for another hand (its joint table differs from this one's).
-    JointTableMismatch = 6,
-    /// The image is larger than the controller's model buffer.
-    ImageTooLarge = 7,
-    /// The tick schedule refuses the rate and period.
-    Schedule = 8,
-}
-
-impl Incompatibility {
-    /// The wire sub-code.
-    pub const fn code(self) -> u8 {
-        self as u8
-    }
-}
+/// Why a valid model cannot run here: the protocol's sub-code, one definition in `shared`.
+pub use myogrip_shared::protocol::Incompatibility;
 
 /// Checks a decoded (hence valid) model against the device, in the order of the variants.
 pub fn check(model: &Model<'_>, config: &DeviceConfig) -> Result<(), Incompatibility> {
