@@ -12,9 +12,9 @@ use std::path::{Path, PathBuf};
 use std::time::Duration;
 
 use anyhow::Context;
+use myogrip_can::link::{CanLink, LinkError};
 use myogrip_firmware::controller::sim::SimFlash;
 use myogrip_firmware::controller::{BusHealth, CanBus};
-use myogrip_host::can_link::{CanLink, LinkError};
 use myogrip_shared::protocol::RawFrame;
 
 use crate::buslog::BusLog;
@@ -195,7 +195,7 @@ impl<L: CanLink> BusHealth for LinkBus<L> {
 /// The core's bus must be a `CanBus`.
 const _: fn() = || {
     fn is_bus<B: CanBus + BusHealth>() {}
-    is_bus::<LinkBus<myogrip_host::can_link::MemoryLink>>();
+    is_bus::<LinkBus<myogrip_can::link::MemoryLink>>();
 };
 
 /// A model store kept in a folder (`DIR/flash.bin`, the raw 16 KiB of both A/B slots), so

@@ -1,5 +1,5 @@
 //! A bus log in candump's `-l` format (`(seconds.micros) iface ID#DATA`), written with
-//! `myogrip_host::candump` so `canplayer`, `log2asc` and the replay read it.
+//! `myogrip_can::candump` so `canplayer`, `log2asc` and the replay read it.
 use std::io::Write;
 use std::path::Path;
 
@@ -24,7 +24,7 @@ impl BusLog {
     /// One frame at `time_us`. A failed write is reported once per call and not fatal: the
     /// log is a diagnostic, the bus goes on.
     pub fn frame(&mut self, time_us: u64, frame: &RawFrame) {
-        let line = myogrip_host::candump::format_line(time_us, &self.iface, frame);
+        let line = myogrip_can::candump::format_line(time_us, &self.iface, frame);
         if let Err(e) = writeln!(self.out, "{line}") {
             eprintln!("bus log: {e}");
         }

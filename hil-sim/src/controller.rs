@@ -27,10 +27,10 @@ use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
 use anyhow::Context;
+use myogrip_can::link::CanLink;
 use myogrip_firmware::controller::sim::SimWatchdog;
 use myogrip_firmware::controller::slots::{self, Geometry};
 use myogrip_firmware::controller::{Controller, DeviceConfig, SlotId};
-use myogrip_host::can_link::CanLink;
 use myogrip_host::emg_data::{Dataset, EmgRecording};
 use myogrip_shared::emg::MAX_CHANNELS;
 use myogrip_shared::model::Model;

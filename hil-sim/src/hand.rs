@@ -27,7 +27,7 @@ use std::time::{Duration, Instant};
 
 use anyhow::{Context, bail};
 use embedded_can::Frame;
-use myogrip_host::can_link::{CanLink, LinkError};
+use myogrip_can::link::{CanLink, LinkError};
 use myogrip_host::emg_data::{Motion, Sequence, step_motions};
 use myogrip_host::episode::world::{Sensors, World};
 use myogrip_host::sim::{HandWorld, WorldConfig, objects};
@@ -469,7 +469,7 @@ pub fn replay(text: &str, hand: &mut Hand) -> anyhow::Result<Vec<Trace>> {
         if line.trim().is_empty() {
             continue;
         }
-        let parsed = myogrip_host::candump::parse_line(line)
+        let parsed = myogrip_can::candump::parse_line(line)
             .with_context(|| format!("log line {}", n + 1))?;
         if sent_by_hand(parsed.frame.raw_id()) || parsed.frame.is_extended() {
             continue;

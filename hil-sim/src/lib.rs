@@ -4,7 +4,7 @@
 //! - [`hand`]: the hand's 16 joint motors and 5 touch sensors as CAN nodes, backed by the
 //!   trainer's rapier hand ([`myogrip_host::sim::HandWorld`], the same module), in lock-step
 //!   or real time; bin `myogrip-hand`.
-//! - [`board`]: the host "board" of the firmware core: a [`myogrip_host::can_link::CanLink`]
+//! - [`board`]: the host "board" of the firmware core: a [`myogrip_can::link::CanLink`]
 //!   as the core's `CanBus + BusHealth` (with an injectable bus-off), and a file-backed
 //!   model flash.
 //! - [`controller`]: the firmware core (`myogrip_firmware::controller`, unchanged) fed with

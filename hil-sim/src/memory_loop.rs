@@ -5,7 +5,7 @@
 use std::time::Duration;
 
 use anyhow::{Context, Result, anyhow};
-use myogrip_host::can_link::MemoryBus;
+use myogrip_can::link::MemoryBus;
 use myogrip_host::emg_data::{Dataset, EmgRecording};
 use myogrip_host::tasks::Trace;
 

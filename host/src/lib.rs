@@ -1,6 +1,4 @@
 //! myogrip host: the trainer library and the pieces of the `myogrip` command line.
-pub mod can_link;
-pub mod candump;
 pub mod cli;
 pub mod cmaes;
 pub mod emg_data;

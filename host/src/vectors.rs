@@ -20,6 +20,7 @@ use std::fmt::Write as _;
 use std::path::Path;
 
 use anyhow::{Context, anyhow, bail};
+use myogrip_can::candump;
 use myogrip_shared::emg::{Calibrator, FeatureExtractor, FeatureParams, TickSchedule};
 use myogrip_shared::fixed::ACT_ONE;
 use myogrip_shared::joints::{JOINT_COUNT, TOUCH_COUNT};
@@ -30,7 +31,7 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, Normal};
 
-use crate::{candump, models};
+use crate::models;
 
 /// Seed of the vectors' EMG noise and model weights.
 pub const SEED: u64 = 20_261_212;

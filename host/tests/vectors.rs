@@ -3,7 +3,7 @@
 //! the schedule's closed form, the f32 reference network).
 use std::path::{Path, PathBuf};
 
-use myogrip_host::candump;
+use myogrip_can::candump;
 use myogrip_host::cli::vectors::DEFAULT_DIR;
 use myogrip_host::vectors;
 use myogrip_shared::emg::tick_sample_index;

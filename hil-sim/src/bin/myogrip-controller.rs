@@ -97,7 +97,7 @@ fn run(args: Args) -> anyhow::Result<()> {
         Some(p) => Some(std::fs::read(p)?),
         None => None,
     };
-    let link = myogrip_host::can_link::open(&args.iface)?;
+    let link = myogrip_can::link::open(&args.iface)?;
     let opts = ControllerOptions {
         recording,
         trained_on: Dataset::from_number(args.dataset)?,

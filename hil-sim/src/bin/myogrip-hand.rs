@@ -99,7 +99,7 @@ fn run(args: Args) -> anyhow::Result<()> {
         return Ok(());
     }
     let iface = args.iface.as_deref().unwrap_or("vcan0");
-    let mut link = myogrip_host::can_link::open(iface)?;
+    let mut link = myogrip_can::link::open(iface)?;
     let pacing = if args.realtime {
         Pacing::Realtime
     } else {

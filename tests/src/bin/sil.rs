@@ -12,7 +12,7 @@ use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
 use anyhow::{Context, Result, bail, ensure};
-use myogrip_host::can_link::{CanLink, SocketLink};
+use myogrip_can::link::{CanLink, SocketLink};
 use myogrip_host::emg_data::{Dataset, Participant, synthetic};
 use myogrip_host::sim::{HandWorld, WorldConfig, objects};
 use myogrip_host::tasks::{Env, Outcome, Trace, run_episode, trace_csv};
@@ -337,7 +337,7 @@ fn incompatibility_table(_: &Ctx) -> Result<()> {
             "{inc:?} has code {}",
             inc.code()
         );
-        let name = myogrip_host::cli::flash::incompatibility_name(inc.code());
+        let name = myogrip_can::flash::incompatibility_name(inc.code());
         ensure!(!name.starts_with("unknown"), "{inc:?} has no name");
     }
     Ok(())
@@ -611,7 +611,7 @@ fn fault_run(
 /// Bus-time stamps of the frames with `id` in a controller log.
 fn times_of(log: &str, pred: impl Fn(u16) -> bool) -> Vec<u64> {
     log.lines()
-        .filter_map(|l| myogrip_host::candump::parse_line(l).ok())
+        .filter_map(|l| myogrip_can::candump::parse_line(l).ok())
         .filter(|l| pred(l.frame.raw_id() as u16))
         .map(|l| l.time_us)
         .collect()
@@ -755,7 +755,7 @@ fn rest_then_grasp(ctx: &Ctx, prelude_ms: &str) -> Result<(u64, Vec<TimedFrame>)
     let text = std::fs::read_to_string(&log)?;
     let targets = text
         .lines()
-        .filter_map(|l| myogrip_host::candump::parse_line(l).ok())
+        .filter_map(|l| myogrip_can::candump::parse_line(l).ok())
         .filter(|l| (0x100..0x104).contains(&(l.frame.raw_id() as u16)))
         .map(|l| {
             use embedded_can::Frame;
