@@ -10,9 +10,9 @@ use std::time::Duration;
 use anyhow::{Context, Result};
 use myogrip_hil_sim::hand::HandOptions;
 use myogrip_hil_sim::memory_loop;
-use myogrip_host::emg_data::{Dataset, Participant, synthetic};
-use myogrip_host::tasks::Trace;
 use myogrip_shared::joints::JOINT_COUNT;
+use myogrip_world::emg_data::{Dataset, Participant, synthetic};
+use myogrip_world::episode::Trace;
 
 const LOSS: f64 = 0.05;
 const STEPS: u32 = 1200;

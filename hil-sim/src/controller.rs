@@ -10,7 +10,7 @@
 //!   through a transfer, i.e. whenever `active_seq` changes) the core restarts it from rest
 //!   (fresh feature extractor, tick schedule from 0, network state 0). From the next sample
 //!   on the process feeds the held-out sequence-2 stream of the model (`EmgInputs::sources`
-//!   of `myogrip_host::evaluate::heldout_inputs`, the trainer's evaluation) from its first
+//!   of `myogrip_world::emg_data::heldout_inputs`, the trainer's evaluation) from its first
 //!   sample, so tick `k` of the core sees exactly the features of the trainer's step `k`.
 //!   In lock-step it first waits for the hand's report of the reset world (the touch
 //!   `c(0)` of the trainer).
@@ -31,10 +31,10 @@ use myogrip_can::link::CanLink;
 use myogrip_firmware::controller::sim::SimWatchdog;
 use myogrip_firmware::controller::slots::{self, Geometry};
 use myogrip_firmware::controller::{Controller, DeviceConfig, SlotId};
-use myogrip_host::emg_data::{Dataset, EmgRecording};
 use myogrip_shared::emg::MAX_CHANNELS;
 use myogrip_shared::model::Model;
 use myogrip_shared::protocol::{self, Message, ModelSlot, NodeState};
+use myogrip_world::emg_data::{Dataset, EmgRecording};
 
 use crate::board::{FlashFile, HostFlash, LinkBus};
 use crate::buslog::BusLog;
@@ -172,7 +172,7 @@ fn active_image<L: CanLink>(core: &mut Core<L>) -> Option<Vec<u8>> {
 /// The held-out sequence-2 sample stream of `image` on the recording.
 fn stream_for(image: &[u8], opts: &ControllerOptions, rate_mhz: u32) -> anyhow::Result<Stream> {
     let model = Model::decode(image).map_err(|e| anyhow::anyhow!("active model: {e}"))?;
-    let inputs = myogrip_host::evaluate::heldout_inputs(&model, &opts.recording, opts.trained_on)?;
+    let inputs = myogrip_world::emg_data::heldout_inputs(&model, &opts.recording, opts.trained_on)?;
     let samples = inputs
         .sources()
         .iter()

@@ -28,16 +28,17 @@ use std::time::{Duration, Instant};
 use anyhow::{Context, bail};
 use embedded_can::Frame;
 use myogrip_can::link::{CanLink, LinkError};
-use myogrip_host::emg_data::{Motion, Sequence, step_motions};
-use myogrip_host::episode::world::{Sensors, World};
-use myogrip_host::sim::{HandWorld, WorldConfig, objects};
-use myogrip_host::tasks::fitness::{env1_step, env2_step};
-use myogrip_host::tasks::{Env, StepRecord, Trace, base_height_m};
 use myogrip_shared::joints::JOINT_COUNT;
 use myogrip_shared::protocol::{
     self, AckStatus, DETAIL_NONE, Fault, FaultReason, HandHeartbeat, JointAngles, Message, Node,
     NodeState, PROTOCOL_VERSION, RawFrame, Touch, TouchMask, id,
 };
+use myogrip_world::emg_data::{Motion, Sequence, step_motions};
+use myogrip_world::episode::fitness::{env1_step, env2_step};
+use myogrip_world::episode::{StepRecord, Trace};
+use myogrip_world::physics::{HandWorld, WorldConfig, objects};
+use myogrip_world::schedule::{Env, base_height_m};
+use myogrip_world::world::{Sensors, World};
 
 use crate::buslog::BusLog;
 
@@ -436,7 +437,7 @@ pub fn run<L: CanLink>(
 
 fn finish(trace: &Trace, hand: &Hand, outputs: &mut Outputs) -> anyhow::Result<()> {
     if let Some(path) = &outputs.trace {
-        myogrip_host::tasks::trace_csv::write_file(path, trace)?;
+        myogrip_world::episode::trace_csv::write_file(path, trace)?;
     }
     if let Some(log) = &mut outputs.log {
         log.flush();

@@ -2,7 +2,7 @@
 //! halves of software-in-the-loop over SocketCAN (docs/sil.md).
 //!
 //! - [`hand`]: the hand's 16 joint motors and 5 touch sensors as CAN nodes, backed by the
-//!   trainer's rapier hand ([`myogrip_host::sim::HandWorld`], the same module), in lock-step
+//!   trainer's rapier hand ([`myogrip_world::physics::HandWorld`], the same module), in lock-step
 //!   or real time; bin `myogrip-hand`.
 //! - [`board`]: the host "board" of the firmware core: a [`myogrip_can::link::CanLink`]
 //!   as the core's `CanBus + BusHealth` (with an injectable bus-off), and a file-backed
@@ -13,7 +13,7 @@
 //! - [`memory_loop`]: one episode of both on the in-process bus (tests, measurements).
 //!
 //! Why the host board lives here and not in `firmware/src/boards/host`: its EMG source is
-//! the trainer's own sample stream (`myogrip_host::emg_data`), and the firmware crate must
+//! the trainer's own sample stream (`myogrip_world::emg_data`), and the firmware crate must
 //! not depend on the trainer (rapier, rayon) nor on SocketCAN; the board is ~150 lines of
 //! glue over the same `Controller`.
 pub mod board;

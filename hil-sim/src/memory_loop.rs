@@ -6,8 +6,8 @@ use std::time::Duration;
 
 use anyhow::{Context, Result, anyhow};
 use myogrip_can::link::MemoryBus;
-use myogrip_host::emg_data::{Dataset, EmgRecording};
-use myogrip_host::tasks::Trace;
+use myogrip_world::emg_data::{Dataset, EmgRecording};
+use myogrip_world::episode::Trace;
 
 use crate::controller::{self, ControllerOptions, Injections};
 use crate::hand::{self, Hand, HandOptions, Outputs, Pacing, RunLimits};

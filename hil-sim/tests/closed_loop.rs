@@ -5,11 +5,12 @@ use std::time::Duration;
 
 use myogrip_hil_sim::hand::HandOptions;
 use myogrip_hil_sim::memory_loop;
-use myogrip_host::emg_data::{Dataset, EmgRecording, Participant, calibrate, synthetic};
-use myogrip_host::sim::{HandWorld, WorldConfig, objects};
-use myogrip_host::tasks::{Env, Trace, run_episode};
 use myogrip_shared::emg::CalibrationStatistic;
 use myogrip_shared::model::Model;
+use myogrip_world::emg_data::{Dataset, EmgRecording, Participant, calibrate, synthetic};
+use myogrip_world::episode::{Trace, run_episode};
+use myogrip_world::physics::{HandWorld, WorldConfig, objects};
+use myogrip_world::schedule::Env;
 
 /// Steps compared (the first 300 of the 1200: keeps the debug test short; the VM test
 /// compares whole episodes).
@@ -20,16 +21,16 @@ fn recording() -> EmgRecording {
 }
 
 fn model(rec: &EmgRecording, seed: u64) -> Vec<u8> {
-    let base = myogrip_host::train::source::base_params(rec);
+    let base = myogrip_world::emg_data::source::base_params(rec);
     let params = calibrate(rec, &base, Dataset::One, CalibrationStatistic::Max).unwrap();
-    myogrip_host::models::random_model(params, seed).unwrap()
+    myogrip_world::model_file::random_model(params, seed).unwrap()
 }
 
 /// The trainer's episode of `image` on the held-out stream.
 fn reference(image: &[u8], rec: &EmgRecording, object: &str) -> Trace {
     let model = Model::decode(image).unwrap();
-    let emg = myogrip_host::evaluate::heldout_inputs(&model, rec, Dataset::One).unwrap();
-    let controller = myogrip_host::tasks::Controller::from_model(&model);
+    let emg = myogrip_world::emg_data::heldout_inputs(&model, rec, Dataset::One).unwrap();
+    let controller = myogrip_world::agent::QuantizedAgent::from_model(&model);
     let mut network = controller.network().unwrap();
     let set = objects::builtin();
     let mut world = HandWorld::new(&WorldConfig::default(), set.get(object), 0);

@@ -6,14 +6,16 @@
 //! positions succeeds), and `lifted`, `released`, `max_height_m` describe the first
 //! successful position, or, when none succeeded, the one that raised the object highest.
 use anyhow::{Context, anyhow};
-use myogrip_shared::model::Model;
+
 use rayon::prelude::*;
 use serde::Serialize;
 
-use crate::emg_data::{Dataset, EmgInputs, EmgRecording, Sequence};
-use crate::sim::objects::ObjectSpec;
-use crate::sim::{HandWorld, WorldConfig};
-use crate::tasks::{Controller, Env, Outcome, Trace, run_episode};
+use myogrip_world::agent::QuantizedAgent;
+use myogrip_world::emg_data::EmgInputs;
+use myogrip_world::episode::{Outcome, Trace, run_episode};
+use myogrip_world::physics::objects::ObjectSpec;
+use myogrip_world::physics::{HandWorld, WorldConfig};
+use myogrip_world::schedule::Env;
 
 /// One object's result (the `--json` schema of `myogrip eval`).
 #[derive(Clone, Debug, PartialEq, Serialize)]
@@ -38,27 +40,9 @@ pub struct Pickup {
     pub trace: Trace,
 }
 
-/// The held-out sequence-2 inputs of `model` on `rec`: trained on `dataset`, evaluated on
-/// the other one, with the model's own feature parameters, time base and control period.
-pub fn heldout_inputs(
-    model: &Model<'_>,
-    rec: &EmgRecording,
-    trained_on: Dataset,
-) -> anyhow::Result<EmgInputs> {
-    EmgInputs::build(
-        rec,
-        &model.features,
-        trained_on.other(),
-        Sequence::Two,
-        model.time_base,
-        model.control_period_us,
-    )
-    .context("the model's feature parameters do not fit the EMG recording")
-}
-
 /// One pickup episode of `controller` at `position` of `object`, recorded.
 pub fn pickup(
-    controller: &Controller,
+    controller: &QuantizedAgent,
     emg: &EmgInputs,
     cfg: &WorldConfig,
     object: &ObjectSpec,
@@ -83,7 +67,7 @@ pub fn pickup(
 /// Every object at positions `0..positions`, in parallel; episodes in (object, position)
 /// order.
 pub fn pickups(
-    controller: &Controller,
+    controller: &QuantizedAgent,
     emg: &EmgInputs,
     cfg: &WorldConfig,
     objects: &[&ObjectSpec],

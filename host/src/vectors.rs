@@ -31,7 +31,7 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, Normal};
 
-use crate::models;
+use myogrip_world::model_file;
 
 /// Seed of the vectors' EMG noise and model weights.
 pub const SEED: u64 = 20_261_212;
@@ -108,12 +108,12 @@ pub fn generate() -> anyhow::Result<Vec<VectorFile>> {
     let features = calibrator
         .finish()
         .map_err(|e| anyhow!("calibration: {e:?}"))?;
-    let model_bytes = models::random_model(features, SEED)?;
+    let model_bytes = model_file::random_model(features, SEED)?;
     let layered = Topology {
         wiring: Wiring::Layered,
         ..Topology::for_channels(CHANNELS)
     };
-    let layered_bytes = models::random_model_of(features, layered, SEED)?;
+    let layered_bytes = model_file::random_model_of(features, layered, SEED)?;
     let (emg_csv, features_csv, ticks_csv, frames_log) = replay(&emg, &model_bytes)?;
     let (_, _, ticks_layered, frames_layered) = replay(&emg, &layered_bytes)?;
     let file = |name, bytes| VectorFile { name, bytes };

@@ -4,11 +4,12 @@ use std::path::Path;
 use std::sync::Arc;
 use std::sync::atomic::AtomicBool;
 
-use myogrip_host::emg_data::Participant;
 use myogrip_host::train::{
     CHECKPOINT_FILE, Ending, LOG_FILE, MODEL_FILE, PLOT_FILE, Quiet, Run, SUMMARY_FILE, Settings,
-    TrainState, source::EmgSource,
+    TrainState,
 };
+use myogrip_world::emg_data::Participant;
+use myogrip_world::emg_data::source::EmgSource;
 
 fn tiny(generations: u64) -> Settings {
     let mut s = Settings::paper(EmgSource::synthetic(Participant::A, 1), 3);

@@ -7,8 +7,8 @@ use std::time::Duration;
 use clap::Parser;
 use myogrip_hil_sim::buslog::BusLog;
 use myogrip_hil_sim::controller::{self, ControllerOptions, Injections};
-use myogrip_host::cli::emg_args::EmgArgs;
-use myogrip_host::emg_data::Dataset;
+use myogrip_world::emg_data::Dataset;
+use myogrip_world::emg_data::args::EmgArgs;
 
 #[derive(Parser, Debug)]
 #[command(

@@ -94,7 +94,7 @@ fn run(args: Args) -> anyhow::Result<()> {
             );
         }
         if let (Some(path), Some(trace)) = (&args.trace, traces.last()) {
-            myogrip_host::tasks::trace_csv::write_file(path, trace)?;
+            myogrip_world::episode::trace_csv::write_file(path, trace)?;
         }
         return Ok(());
     }

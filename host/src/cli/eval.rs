@@ -6,12 +6,14 @@ use anyhow::{Context, bail};
 use clap::Args;
 use myogrip_shared::model::Model;
 
-use crate::cli::emg_args::EmgArgs;
-use crate::emg_data::Dataset;
-use crate::evaluate::{ObjectResult, heldout_inputs, pickups, summarise};
-use crate::sim::WorldConfig;
-use crate::sim::objects::{self, ObjectSet, ObjectSpec};
-use crate::tasks::{Controller, trace_csv};
+use crate::evaluate::{ObjectResult, pickups, summarise};
+use myogrip_world::agent::QuantizedAgent;
+use myogrip_world::emg_data::Dataset;
+use myogrip_world::emg_data::args::EmgArgs;
+use myogrip_world::emg_data::heldout_inputs;
+use myogrip_world::episode::trace_csv;
+use myogrip_world::physics::WorldConfig;
+use myogrip_world::physics::objects::{self, ObjectSet, ObjectSpec};
 
 #[derive(Args, Debug)]
 pub struct EvalArgs {
@@ -59,7 +61,7 @@ pub fn run(args: &EvalArgs) -> anyhow::Result<()> {
         None => objects::builtin(),
     };
     let chosen = choose(&set, args)?;
-    let controller = Controller::from_model(&model);
+    let controller = QuantizedAgent::from_model(&model);
     let episodes = pickups(
         &controller,
         &inputs,

@@ -3,12 +3,13 @@
 //! re-implements a formula: this file reads, selects, slices and prints.
 
 use std::io::Write;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 use anyhow::{Context, bail};
 use myogrip_shared::emg::{
     HighpassCoeffsF32, HighpassF32, PAPER_HIGHPASS_HZ, PAPER_TEMG, iemg_sum_f32, normalise_f32,
 };
+use myogrip_world::emg_data::files::{parse_csv, rate_to_mhz};
 
 const AFTER_HELP: &str = "\
 Input: a CSV file, one column per channel, one row per sample. A first row in which no field \
@@ -66,15 +67,6 @@ pub struct FeaturesArgs {
     /// Full-scale |emg| in file units, for --normalise.
     #[arg(long, value_name = "X", default_value_t = 8192.0)]
     pub full_scale: f32,
-}
-
-/// The selected columns of a recording.
-#[derive(Debug, PartialEq)]
-pub struct Recording {
-    /// Output name per selected column.
-    pub names: Vec<String>,
-    /// Samples per selected column, all of the same length.
-    pub columns: Vec<Vec<f32>>,
 }
 
 pub fn run(args: &FeaturesArgs) -> anyhow::Result<()> {
@@ -162,161 +154,10 @@ fn write_windows(
     out.flush()
 }
 
-/// `hz` as integer millihertz, the unit of shared's filter design.
-/// A rate in Hz as the millihertz that `FeatureParams` stores.
-pub fn rate_to_mhz(hz: f64) -> anyhow::Result<u32> {
-    let mhz = (hz * 1000.0).round();
-    if !(1.0..=f64::from(u32::MAX)).contains(&mhz) {
-        bail!("--rate {hz} Hz is outside 0.001..=4294967.295 Hz");
-    }
-    Ok(mhz as u32)
-}
-
-/// Parses a recording, keeping the `selection` columns (all when `None`). Errors name
-/// `path:line:column`.
-pub fn parse_csv(
-    text: &str,
-    path: &Path,
-    selection: Option<&[String]>,
-) -> anyhow::Result<Recording> {
-    let file = path.display();
-    let mut reader = csv::ReaderBuilder::new()
-        .has_headers(false)
-        .flexible(true)
-        .trim(csv::Trim::All)
-        .from_reader(text.as_bytes());
-    let mut records = reader.records();
-    let Some(first) = records.next() else {
-        bail!("{file}: no samples");
-    };
-    let first = first.with_context(|| format!("{file}: malformed CSV"))?;
-    let width = first.len();
-    let is_header = first.iter().all(|field| field.parse::<f64>().is_err());
-    let header: Option<Vec<String>> = is_header.then(|| first.iter().map(str::to_owned).collect());
-
-    let picked: Vec<usize> = match selection {
-        None => (0..width).collect(),
-        Some(list) => list
-            .iter()
-            .map(|item| resolve_column(item.trim(), header.as_deref(), width))
-            .collect::<anyhow::Result<_>>()?,
-    };
-    if picked.is_empty() {
-        bail!("--channels selects no column");
-    }
-    let names = picked
-        .iter()
-        .map(|&col| match &header {
-            Some(names) => names[col].clone(),
-            None => format!("ch{col}"),
-        })
-        .collect();
-    let mut columns = vec![Vec::new(); picked.len()];
-    let data = (!is_header).then_some(Ok(first)).into_iter().chain(records);
-    for record in data {
-        let record = record.with_context(|| format!("{file}: malformed CSV"))?;
-        let line = record.position().map_or(0, csv::Position::line);
-        if record.len() != width {
-            bail!(
-                "{file}:{line}: row has {} fields, the first row has {width}",
-                record.len()
-            );
-        }
-        for (column, &col) in columns.iter_mut().zip(&picked) {
-            let field = &record[col];
-            let value: f32 = field.parse().map_err(|_| {
-                anyhow::anyhow!("{file}:{line}:{}: {field:?} is not a number", col + 1)
-            })?;
-            if !value.is_finite() {
-                bail!(
-                    "{file}:{line}:{}: {field:?} is not a finite number",
-                    col + 1
-                );
-            }
-            column.push(value);
-        }
-    }
-    if columns[0].is_empty() {
-        bail!("{file}: no samples");
-    }
-    Ok(Recording { names, columns })
-}
-
-/// A `--channels` item: a 0-based column index or a header name.
-fn resolve_column(item: &str, header: Option<&[String]>, width: usize) -> anyhow::Result<usize> {
-    if let Ok(index) = item.parse::<usize>() {
-        if index < width {
-            return Ok(index);
-        }
-        bail!(
-            "--channels {item}: the file has {width} columns (0..={})",
-            width - 1
-        );
-    }
-    match header {
-        Some(names) => names
-            .iter()
-            .position(|name| name == item)
-            .with_context(|| format!("--channels {item}: no such column in the header")),
-        None => bail!("--channels {item}: the file has no header row to name columns"),
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
     use myogrip_shared::emg::{FeatureExtractorF32, FeatureParams};
-
-    fn parse(text: &str, selection: Option<&[&str]>) -> anyhow::Result<Recording> {
-        let owned: Option<Vec<String>> =
-            selection.map(|s| s.iter().map(|&item| item.to_owned()).collect());
-        parse_csv(text, Path::new("emg.csv"), owned.as_deref())
-    }
-
-    #[test]
-    fn header_is_detected_and_names_select_columns() {
-        let rec = parse("a, b ,c\n1,2,3\n-4,5.5,6\n", Some(&["c", "0"])).unwrap();
-        assert_eq!(rec.names, ["c", "a"]);
-        assert_eq!(rec.columns, [vec![3.0, 6.0], vec![1.0, -4.0]]);
-        let rec = parse("1,2\n3,4\n", None).unwrap();
-        assert_eq!(rec.names, ["ch0", "ch1"]);
-        assert_eq!(rec.columns, [vec![1.0, 3.0], vec![2.0, 4.0]]);
-    }
-
-    #[test]
-    fn errors_name_line_and_column() {
-        let err = parse("x,y\n1,2\n3,abc\n", None).unwrap_err().to_string();
-        assert_eq!(err, "emg.csv:3:2: \"abc\" is not a number");
-        let err = parse("1,2\n3\n", None).unwrap_err().to_string();
-        assert_eq!(err, "emg.csv:2: row has 1 fields, the first row has 2");
-        let err = parse("1,NaN\n", None).unwrap_err().to_string();
-        assert_eq!(err, "emg.csv:1:2: \"NaN\" is not a finite number");
-        // A first row mixing numbers and text is data, and its text is reported.
-        let err = parse("1,x\n", None).unwrap_err().to_string();
-        assert_eq!(err, "emg.csv:1:2: \"x\" is not a number");
-        assert!(
-            parse("", None)
-                .unwrap_err()
-                .to_string()
-                .contains("no samples")
-        );
-        assert!(
-            parse("a,b\n", None)
-                .unwrap_err()
-                .to_string()
-                .contains("no samples")
-        );
-        let err = parse("1,2\n", Some(&["5"])).unwrap_err().to_string();
-        assert!(err.contains("2 columns"), "{err}");
-        let err = parse("1,2\n", Some(&["emg"])).unwrap_err().to_string();
-        assert!(err.contains("no header"), "{err}");
-    }
-
-    #[test]
-    fn unselected_columns_may_hold_anything() {
-        let rec = parse("t,emg,label\n0,5,rest\n1,-6,grasp\n", Some(&["emg"])).unwrap();
-        assert_eq!(rec.columns, [vec![5.0, -6.0]]);
-    }
 
     #[test]
     fn non_overlapping_windows_equal_the_streaming_reference_chain() {
@@ -341,12 +182,5 @@ mod tests {
             }
         }
         assert_eq!(frame, 100);
-    }
-
-    #[test]
-    fn rate_conversion_is_checked() {
-        assert_eq!(rate_to_mhz(2667.683).unwrap(), 2_667_683);
-        assert!(rate_to_mhz(0.0001).is_err());
-        assert!(rate_to_mhz(5e6).is_err());
     }
 }

@@ -17,7 +17,7 @@ use myogrip_can::link;
 use myogrip_shared::model::FORMAT_VERSION;
 use myogrip_shared::protocol::{self, ACK_TIMEOUT_MS, SendOutcome, SendProgress, image_crc32};
 
-use crate::models;
+use myogrip_world::model_file;
 
 #[derive(Args, Debug)]
 pub struct FlashArgs {
@@ -45,7 +45,7 @@ pub struct FlashArgs {
 pub fn run(args: &FlashArgs) -> anyhow::Result<()> {
     let mut image =
         std::fs::read(&args.model).with_context(|| format!("reading {}", args.model.display()))?;
-    match models::in_current_format(&image) {
+    match model_file::in_current_format(&image) {
         // Devices read the current format only: send the same model re-encoded.
         Ok((version, current)) if version != FORMAT_VERSION => {
             eprintln!(

@@ -3,7 +3,6 @@ use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
 
-pub mod emg_args;
 pub mod eval;
 pub mod features;
 pub mod flash;

@@ -9,8 +9,8 @@ use myogrip_shared::emg::{Calibrator, FeatureParams, MAX_CHANNELS, PAPER_EMGMAX}
 use myogrip_shared::joints::{JOINTS, TOUCH_COUNT};
 use myogrip_shared::model::{CRC_LEN, Header, JointTable, Model, TimeBase, WeightFormat};
 
-use crate::cli::features::{parse_csv, rate_to_mhz};
-use crate::models::random_model;
+use myogrip_world::emg_data::files::{parse_csv, rate_to_mhz};
+use myogrip_world::model_file::random_model;
 
 #[derive(clap::Subcommand, Debug)]
 pub enum ModelCommand {
@@ -75,7 +75,7 @@ pub fn run(cmd: &ModelCommand) -> anyhow::Result<()> {
 fn upgrade(args: &UpgradeArgs) -> anyhow::Result<()> {
     let path = &args.file;
     let bytes = fs::read(path).with_context(|| format!("reading {}", path.display()))?;
-    let (version, current) = crate::models::in_current_format(&bytes)
+    let (version, current) = myogrip_world::model_file::in_current_format(&bytes)
         .with_context(|| format!("{} is not a valid model file", path.display()))?;
     if current == bytes {
         println!("{}: already format version {version}", path.display());

@@ -5,10 +5,10 @@ use std::sync::atomic::{AtomicBool, Ordering};
 
 use clap::{Args, Subcommand};
 
-use crate::emg_data::Participant;
 use crate::reproduce::shell_line;
 use crate::reproduce::table3::{self, Config, Ending, Overrides};
 use crate::train::Scale;
+use myogrip_world::emg_data::Participant;
 
 #[derive(Subcommand, Debug)]
 pub enum ReproduceCommand {
@@ -35,7 +35,7 @@ pub struct Table3Args {
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
     /// Seed of the synthetic participants' EMG.
-    #[arg(long, default_value_t = crate::train::source::DEFAULT_EMG_SEED)]
+    #[arg(long, default_value_t = myogrip_world::emg_data::source::DEFAULT_EMG_SEED)]
     pub emg_seed: u64,
     /// Worker threads (0 = one per core). Does not change the result.
     #[arg(long, default_value_t = 0)]

@@ -1,12 +1,14 @@
 //! `myogrip export-mjcf` and `myogrip bench sim`: the simulated hand for other simulators,
-//! and what its physics costs. The hand itself lives in `crate::sim`.
+//! and what its physics costs. The hand itself lives in `myogrip_world::physics`.
 use std::path::PathBuf;
 use std::time::Instant;
 
 use anyhow::{Context, bail};
 
-use crate::episode::world::World;
-use crate::sim::{self, HandWorld, WorldConfig, episode};
+use myogrip_world::bench::pickup;
+use myogrip_world::physics::{self, HandWorld, WorldConfig};
+use myogrip_world::schedule::{EPISODE_STEPS, env2_base_height_m};
+use myogrip_world::world::World;
 
 /// Arguments of `myogrip export-mjcf`.
 #[derive(clap::Args, Debug)]
@@ -47,10 +49,10 @@ pub struct BenchSimArgs {
     pub object: String,
 }
 
-fn objects(path: Option<&PathBuf>) -> anyhow::Result<sim::ObjectSet> {
+fn objects(path: Option<&PathBuf>) -> anyhow::Result<physics::ObjectSet> {
     match path {
-        Some(p) => sim::objects::load(p),
-        None => Ok(sim::objects::builtin()),
+        Some(p) => physics::objects::load(p),
+        None => Ok(physics::objects::builtin()),
     }
 }
 
@@ -64,7 +66,7 @@ pub fn export_mjcf(args: &ExportMjcfArgs) -> anyhow::Result<()> {
         )),
         None => None,
     };
-    let xml = sim::mjcf::export(&WorldConfig::default(), object);
+    let xml = myogrip_world::bench::mjcf::export(&WorldConfig::default(), object);
     std::fs::write(&args.out, xml).with_context(|| format!("writing {}", args.out.display()))
 }
 
@@ -84,7 +86,7 @@ fn measure(args: &BenchSimArgs) -> anyhow::Result<BenchResult> {
     if args.episodes == 0 {
         bail!("--episodes must be at least 1");
     }
-    let set = sim::objects::builtin();
+    let set = physics::objects::builtin();
     let spec = set
         .get(&args.object)
         .with_context(|| format!("no object named {}", args.object))?;
@@ -92,7 +94,7 @@ fn measure(args: &BenchSimArgs) -> anyhow::Result<BenchResult> {
     let t0 = Instant::now();
     let mut world = HandWorld::new(&cfg, Some(spec), 0);
     let us_build = t0.elapsed().as_secs_f64() * 1e6;
-    let (warm, _) = episode::timed_pickup(&mut world);
+    let (warm, _) = pickup::timed_pickup(&mut world);
 
     let (mut total, mut contact, mut steps, mut contact_steps) = (0.0, 0.0, 0u64, 0u32);
     let mut reset_s = 0.0;
@@ -100,7 +102,7 @@ fn measure(args: &BenchSimArgs) -> anyhow::Result<BenchResult> {
         let t = Instant::now();
         world.reset();
         reset_s += t.elapsed().as_secs_f64();
-        let (out, timing) = episode::timed_pickup(&mut world);
+        let (out, timing) = pickup::timed_pickup(&mut world);
         if out != warm {
             bail!("episodes after reset differ from the first: the world is not deterministic");
         }
@@ -113,11 +115,8 @@ fn measure(args: &BenchSimArgs) -> anyhow::Result<BenchResult> {
     // Environment 1: the same hand and script without the object.
     let mut empty = HandWorld::new(&cfg, None, 0);
     let t = Instant::now();
-    for step in 1..=episode::EPISODE_STEPS {
-        empty.step(
-            &episode::scripted_targets(step),
-            episode::base_height_m(step),
-        );
+    for step in 1..=EPISODE_STEPS {
+        empty.step(&pickup::scripted_targets(step), env2_base_height_m(step));
     }
     let env1_s = t.elapsed().as_secs_f64();
 
@@ -128,7 +127,7 @@ fn measure(args: &BenchSimArgs) -> anyhow::Result<BenchResult> {
             contact * 1e6 / f64::from(contact_steps)
         },
         us_per_step_episode: total * 1e6 / steps as f64,
-        us_per_step_env1: env1_s * 1e6 / f64::from(episode::EPISODE_STEPS),
+        us_per_step_env1: env1_s * 1e6 / f64::from(EPISODE_STEPS),
         us_build,
         us_reset: reset_s * 1e6 / f64::from(args.episodes),
         contact_steps: contact_steps / args.episodes,
@@ -157,11 +156,7 @@ pub fn bench_sim(args: &BenchSimArgs) -> anyhow::Result<()> {
     } else {
         println!(
             "pickup of {} ({} steps, {} in contact; held {}, released {}):",
-            args.object,
-            episode::EPISODE_STEPS,
-            r.contact_steps,
-            r.held,
-            r.released
+            args.object, EPISODE_STEPS, r.contact_steps, r.held, r.released
         );
         println!("  {:.1} µs per step in contact", r.us_per_step_contact);
         println!(

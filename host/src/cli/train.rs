@@ -11,10 +11,10 @@ use myogrip_shared::emg::CalibrationStatistic;
 use myogrip_shared::model::TimeBase;
 use myogrip_shared::network::Wiring;
 
-use crate::cli::emg_args::EmgArgs;
 use crate::cmaes::Variant;
 use crate::train::outputs::parse_calibration;
 use crate::train::{Ending, LogRow, MODEL_FILE, Progress, Run, SUMMARY_FILE, Scale, Settings};
+use myogrip_world::emg_data::args::EmgArgs;
 
 #[derive(Args, Debug)]
 pub struct TrainArgs {

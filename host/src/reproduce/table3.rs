@@ -17,14 +17,15 @@ use serde::Serialize;
 
 use super::training::{Trained, train_agent};
 use super::{figure, report, shell_word, wilcoxon};
-use crate::emg_data::{Dataset, Participant};
-use crate::episode::world::Sensors;
-use crate::evaluate::{Pickup, heldout_inputs, pickups, summarise};
-use crate::sim::{WorldConfig, objects};
-use crate::tasks::Controller;
-use crate::tasks::fitness::theta_sum_deg;
-use crate::train::source::EmgSource;
+use crate::evaluate::{Pickup, pickups, summarise};
 use crate::train::{MODEL_FILE, Scale, Settings, write_atomic};
+use myogrip_world::agent::QuantizedAgent;
+use myogrip_world::emg_data::heldout_inputs;
+use myogrip_world::emg_data::source::EmgSource;
+use myogrip_world::emg_data::{Dataset, Participant};
+use myogrip_world::episode::fitness::theta_sum_deg;
+use myogrip_world::physics::{WorldConfig, objects};
+use myogrip_world::world::Sensors;
 
 /// Object positions per agent and object (0 nominal, then jittered).
 pub const POSITIONS: u32 = 10;
@@ -263,7 +264,7 @@ fn evaluate(config: &Config, id: AgentId) -> anyhow::Result<AgentResult> {
     let inputs = heldout_inputs(&model, &rec, Dataset::from_number(id.dataset)?)?;
     let set = objects::builtin();
     let training = set.training()?;
-    let controller = Controller::from_model(&model);
+    let controller = QuantizedAgent::from_model(&model);
     let cfg = WorldConfig::default();
     let episodes = pickups(&controller, &inputs, &cfg, &training, POSITIONS)?;
     let objects = summarise(&episodes)

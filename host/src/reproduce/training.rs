@@ -120,9 +120,9 @@ impl Progress for Notes {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::emg_data::Participant;
     use crate::reproduce::table3::Overrides;
     use crate::train::Scale;
+    use myogrip_world::emg_data::Participant;
 
     fn config() -> Config {
         Config {

@@ -12,7 +12,6 @@
 pub mod encoding;
 pub mod outputs;
 pub mod pool;
-pub mod source;
 pub mod state;
 
 use std::path::{Path, PathBuf};
@@ -27,15 +26,15 @@ use myogrip_shared::network::{MAX_HIDDEN, Topology, Wiring};
 use serde::{Deserialize, Serialize};
 
 use crate::cmaes::{CmaConfig, StopCriteria, Variant};
-use crate::emg_data::{Dataset, prepare};
-use crate::episode::world::CONTROL_STEP_S;
-use crate::models::encode_model_in;
-use crate::sim::WorldConfig;
-use crate::sim::objects;
-use crate::tasks::weights_f32;
+use myogrip_world::agent::weights_f32;
+use myogrip_world::emg_data::source::{self, EmgSource};
+use myogrip_world::emg_data::{Dataset, prepare};
+use myogrip_world::model_file::encode_model_in;
+use myogrip_world::physics::WorldConfig;
+use myogrip_world::physics::objects;
+use myogrip_world::world::CONTROL_STEP_S;
 pub use outputs::{LogRow, Summary};
 pub use pool::FitnessPool;
-pub use source::EmgSource;
 pub use state::TrainState;
 
 /// The paper's λ (docs/method.md §5).

@@ -12,10 +12,12 @@ use myogrip_shared::network::Topology;
 
 use super::encoding::Encoding;
 use crate::cmaes::ParallelEvaluator;
-use crate::emg_data::{EmgInputs, PreparedEmg};
-use crate::sim::objects::ObjectSpec;
-use crate::sim::{HandWorld, WorldConfig};
-use crate::tasks::{Controller, Env, individual_fitness, run_episode};
+use myogrip_world::agent::QuantizedAgent;
+use myogrip_world::emg_data::{EmgInputs, PreparedEmg};
+use myogrip_world::episode::{individual_fitness, run_episode};
+use myogrip_world::physics::objects::ObjectSpec;
+use myogrip_world::physics::{HandWorld, WorldConfig};
+use myogrip_world::schedule::Env;
 
 /// One worker's worlds.
 struct Worlds {
@@ -138,8 +140,8 @@ impl FitnessPool {
     }
 
     /// The shipped controller of CMA-ES's point `x`.
-    fn controller(&self, x: &[f64]) -> anyhow::Result<Controller> {
-        Controller::from_weights(self.topology, &self.encoding.decode(x))
+    fn controller(&self, x: &[f64]) -> anyhow::Result<QuantizedAgent> {
+        QuantizedAgent::from_weights(self.topology, &self.encoding.decode(x))
             .map_err(|e| anyhow!("quantising an individual: {e:?}"))
     }
 
@@ -168,7 +170,7 @@ impl FitnessPool {
 
 /// Σ over `worlds` of one environment-2 episode each on `emg`, every world reset first.
 fn env2_total(
-    controller: &Controller,
+    controller: &QuantizedAgent,
     emg: &EmgInputs,
     worlds: &mut [HandWorld],
 ) -> anyhow::Result<f64> {

@@ -13,11 +13,12 @@ use std::time::{Duration, Instant};
 
 use anyhow::{Context, Result, bail, ensure};
 use myogrip_can::link::{CanLink, SocketLink};
-use myogrip_host::emg_data::{Dataset, Participant, synthetic};
-use myogrip_host::sim::{HandWorld, WorldConfig, objects};
-use myogrip_host::tasks::{Env, Outcome, Trace, run_episode, trace_csv};
 use myogrip_shared::model::{Model, TimeBase};
 use myogrip_shared::protocol::{self, Message, NodeState, RawFrame, image_crc32};
+use myogrip_world::emg_data::{Dataset, Participant, synthetic};
+use myogrip_world::episode::{Outcome, Trace, run_episode, trace_csv};
+use myogrip_world::physics::{HandWorld, WorldConfig, objects};
+use myogrip_world::schedule::Env;
 
 const IFACE: &str = "vcan0";
 const DEFAULT_MODEL: &str = "tests/data/agent-A1.myogrip";
@@ -269,10 +270,10 @@ fn reference(image: &[u8], object: &str) -> Result<Trace> {
     let model = Model::decode(image).map_err(|e| anyhow::anyhow!("{e}"))?;
     let rec = synthetic::recording(
         Participant::A,
-        myogrip_host::train::source::DEFAULT_EMG_SEED,
+        myogrip_world::emg_data::source::DEFAULT_EMG_SEED,
     );
-    let emg = myogrip_host::evaluate::heldout_inputs(&model, &rec, Dataset::One)?;
-    let controller = myogrip_host::tasks::Controller::from_model(&model);
+    let emg = myogrip_world::emg_data::heldout_inputs(&model, &rec, Dataset::One)?;
+    let controller = myogrip_world::agent::QuantizedAgent::from_model(&model);
     let mut network = controller.network().map_err(|e| anyhow::anyhow!("{e:?}"))?;
     let set = objects::builtin();
     let mut world = HandWorld::new(&WorldConfig::default(), set.get(object), 0);

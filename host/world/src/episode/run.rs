@@ -1,0 +1,177 @@
+//! One episode of a task, generic over the [`World`], and an individual's fitness.
+use myogrip_shared::fixed::ACT_ONE;
+use myogrip_shared::joints::{JOINT_COUNT, TOUCH_COUNT};
+use myogrip_shared::limits::{MAX_TARGET_RATE_CDEG_PER_S, rate_limit, step_per_tick};
+use myogrip_shared::network::{MAX_INPUTS, NetworkError, NetworkQ, targets_centideg};
+
+use super::fitness::{env1_step, env2_step};
+use super::trace::{StepRecord, Trace};
+use crate::agent::QuantizedAgent;
+use crate::emg_data::EmgInputs;
+use crate::physics::HandWorld;
+use crate::schedule::{Env, base_height_m};
+use crate::world::{CONTROL_STEP_S, World};
+
+/// Why an episode could not run (a mismatch between its parts, never a physics outcome).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, thiserror::Error)]
+pub enum TaskError {
+    #[error("the network has {inputs} inputs, fewer than the {TOUCH_COUNT} touch sensors")]
+    TooFewInputs { inputs: usize },
+    #[error("the network takes {expected} EMG channels, the EMG inputs have {actual}")]
+    ChannelMismatch { expected: usize, actual: usize },
+    #[error("the network has {outputs} outputs, the hand {JOINT_COUNT} joints")]
+    OutputMismatch { outputs: usize },
+    #[error("environment 2 needs a world with an object (its height is part of the fitness)")]
+    NoObject,
+    #[error("network: {0:?}")]
+    Network(NetworkError),
+}
+
+impl From<NetworkError> for TaskError {
+    fn from(e: NetworkError) -> Self {
+        TaskError::Network(e)
+    }
+}
+
+/// What an episode returns.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Episode {
+    /// Σ over steps of the environment's term (f1 or f2).
+    pub fitness: f64,
+    /// Present when asked for.
+    pub trace: Option<Trace>,
+}
+
+/// Runs one episode of `emg.steps()` steps from the world's current state, the network
+/// reset to rest. Per step `t` (1-based): inputs = the EMG features of step `t` then the
+/// touch sensors after step `t − 1` (Q2.14: 1 → 16384; before step 1, the world's initial
+/// sensors); one [`NetworkQ`] step; Eq. 19 targets in centidegrees (`shared`'s
+/// `targets_centideg`, the CAN resolution) through the firmware's target rate limit
+/// ([`target_step_limit`], from the open posture at the start); `world.step(targets, base_height_m(env, t))`;
+/// the term of `env` on the sensors after the step, with the step's motion label.
+pub fn run_episode<W: World + ?Sized>(
+    world: &mut W,
+    network: &mut NetworkQ<'_>,
+    emg: &EmgInputs,
+    env: Env,
+    record: bool,
+) -> Result<Episode, TaskError> {
+    let topology = network.topology();
+    let inputs_len = usize::from(topology.inputs);
+    let channels = inputs_len
+        .checked_sub(TOUCH_COUNT)
+        .ok_or(TaskError::TooFewInputs { inputs: inputs_len })?;
+    if emg.channels() != channels {
+        return Err(TaskError::ChannelMismatch {
+            expected: channels,
+            actual: emg.channels(),
+        });
+    }
+    if usize::from(topology.outputs) != JOINT_COUNT {
+        return Err(TaskError::OutputMismatch {
+            outputs: usize::from(topology.outputs),
+        });
+    }
+    let initial = world.sensors();
+    if env == Env::Two && initial.object_height_m.is_none() {
+        return Err(TaskError::NoObject);
+    }
+    network.reset();
+    let mut trace = record.then(|| Trace {
+        initial,
+        steps: Vec::with_capacity(emg.steps()),
+    });
+    let mut touch = initial.touch;
+    let step_limit = target_step_limit();
+    let mut targets = [0i16; JOINT_COUNT];
+    let mut inputs = [0i16; MAX_INPUTS];
+    let mut fitness = 0.0;
+    for (index, &motion) in emg.motions().iter().enumerate() {
+        let step = index + 1;
+        inputs[..channels].copy_from_slice(emg.features(index));
+        for (slot, &on) in inputs[channels..inputs_len].iter_mut().zip(&touch) {
+            *slot = if on { ACT_ONE } else { 0 };
+        }
+        let outputs: [i16; JOINT_COUNT] =
+            network
+                .step(&inputs[..inputs_len])?
+                .try_into()
+                .map_err(|_| TaskError::OutputMismatch {
+                    outputs: usize::from(topology.outputs),
+                })?;
+        targets = rate_limit(&targets, &targets_centideg(&outputs), step_limit);
+        let base = base_height_m(env, step);
+        let sensors = world.step(&targets, base);
+        let term = match env {
+            Env::One => env1_step(motion, &sensors),
+            Env::Two => env2_step(motion, &sensors),
+        };
+        fitness += term;
+        touch = sensors.touch;
+        if let Some(trace) = &mut trace {
+            trace.steps.push(StepRecord {
+                step: step as u32,
+                motion,
+                base_height_m: base,
+                targets_centideg: targets,
+                sensors,
+                fitness: term,
+            });
+        }
+    }
+    Ok(Episode { fitness, trace })
+}
+
+/// The firmware's per-tick target step at the trainer's control period (10 ms,
+/// docs/method.md §6.1).
+pub fn target_step_limit() -> u16 {
+    let period_us = (f64::from(CONTROL_STEP_S) * 1e6).round() as u32;
+    step_per_tick(MAX_TARGET_RATE_CDEG_PER_S, period_us)
+}
+
+/// A world that can go back to the state it was built in (rapier's `HandWorld::reset`).
+pub trait ResetWorld: World {
+    fn reset_world(&mut self);
+}
+
+impl ResetWorld for HandWorld {
+    fn reset_world(&mut self) {
+        self.reset();
+    }
+}
+
+/// An individual's fitness and its parts.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Fitness {
+    /// Σ of (f1 over the environment-1 episode) + Σ over objects (f2 over its episode).
+    pub total: f64,
+    pub env1: f64,
+    /// One per environment-2 world, in the order given.
+    pub env2: Vec<f64>,
+}
+
+/// The fitness of one individual per generation (docs/method.md §4.4, §6.9): one environment-1
+/// episode on `env1_emg` (sequence 1) in `env1_world`, and one environment-2 episode on `env2_emg`
+/// (sequence 2) per world of `env2_worlds` (one per training object). Every world is reset
+/// before its episode.
+pub fn individual_fitness<W: ResetWorld>(
+    controller: &QuantizedAgent,
+    env1_emg: &EmgInputs,
+    env2_emg: &EmgInputs,
+    env1_world: &mut W,
+    env2_worlds: &mut [W],
+) -> Result<Fitness, TaskError> {
+    let mut network = controller.network()?;
+    env1_world.reset_world();
+    let env1 = run_episode(env1_world, &mut network, env1_emg, Env::One, false)?.fitness;
+    let mut env2 = Vec::with_capacity(env2_worlds.len());
+    for world in env2_worlds.iter_mut() {
+        world.reset_world();
+        env2.push(run_episode(world, &mut network, env2_emg, Env::Two, false)?.fitness);
+    }
+    Ok(Fitness {
+        total: env1 + env2.iter().sum::<f64>(),
+        env1,
+        env2,
+    })
+}

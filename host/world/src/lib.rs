@@ -1,0 +1,24 @@
+//! myogrip's simulated world and the paper's tasks: what a task needs from a world
+//! ([`world`]), the paper's schedule ([`schedule`]), the rapier hand and its objects
+//! ([`physics`]), the EMG a controller sees ([`emg_data`]), the network under test
+//! ([`agent`]), episodes with their fitness and success rule ([`episode`]), model files
+//! ([`model_file`]) and the scripted bench pickup with the MuJoCo export ([`bench`]).
+//!
+//! Modules depend only on modules listed before them here (and on `shared`): world,
+//! schedule, emg_data, agent and model_file on nothing in this crate above them; physics on
+//! world; episode on world, schedule, emg_data, agent, physics; bench on all but emg_data
+//! and agent.
+pub mod world;
+
+pub mod schedule;
+
+pub mod emg_data;
+
+pub mod agent;
+pub mod model_file;
+
+pub mod physics;
+
+pub mod episode;
+
+pub mod bench;
