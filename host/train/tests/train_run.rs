@@ -4,7 +4,7 @@ use std::path::Path;
 use std::sync::Arc;
 use std::sync::atomic::AtomicBool;
 
-use myogrip_host::train::{
+use myogrip_train::run::{
     CHECKPOINT_FILE, Ending, LOG_FILE, MODEL_FILE, PLOT_FILE, Quiet, Run, SUMMARY_FILE, Settings,
     TrainState,
 };

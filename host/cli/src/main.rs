@@ -1,3 +1,3 @@
 fn main() -> std::process::ExitCode {
-    myogrip_host::cli::main()
+    myogrip::main()
 }

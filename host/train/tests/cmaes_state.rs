@@ -1,7 +1,7 @@
 //! CMA-ES bookkeeping: checkpoints resume bit for bit, the thread count does not change
 //! a run, the ask/tell contract, stop criteria and errors.
 
-use myogrip_host::cmaes::{
+use myogrip_train::cmaes::{
     Cma, CmaCheckpoint, CmaConfig, CmaError, ParallelEvaluator, StopReason, Variant,
     evaluate_parallel,
 };

@@ -3,9 +3,9 @@
 //! the schedule's closed form, the f32 reference network).
 use std::path::{Path, PathBuf};
 
+use myogrip::vectors;
+use myogrip::vectors::DEFAULT_DIR;
 use myogrip_can::candump;
-use myogrip_host::cli::vectors::DEFAULT_DIR;
-use myogrip_host::vectors;
 use myogrip_shared::emg::tick_sample_index;
 use myogrip_shared::fixed::{act_from_f32, act_to_f32};
 use myogrip_shared::joints::JOINT_COUNT;

@@ -1,12 +1,12 @@
 //! `myogrip eval`: the evaluation of a model file (docs/method.md §6.12; see
-//! [`crate::evaluate`]).
+//! [`myogrip_train::evaluate`]).
 use std::path::PathBuf;
 
 use anyhow::{Context, bail};
 use clap::Args;
 use myogrip_shared::model::Model;
 
-use crate::evaluate::{ObjectResult, pickups, summarise};
+use myogrip_train::evaluate::{ObjectResult, pickups, summarise};
 use myogrip_world::agent::QuantizedAgent;
 use myogrip_world::emg_data::Dataset;
 use myogrip_world::emg_data::args::EmgArgs;

@@ -6,7 +6,7 @@
 //! tutorial's (it adds 0.25 inside cμ and uses n + μ_eff + 3 in cσ), so those are not
 //! compared with it.
 
-use myogrip_host::cmaes::{StrategyParams, Variant, default_lambda};
+use myogrip_train::cmaes::{StrategyParams, Variant, default_lambda};
 
 fn close(actual: f64, expected: f64) {
     assert!(

@@ -8,7 +8,7 @@
 
 use std::time::Instant;
 
-use myogrip_host::cmaes::{Cma, CmaConfig, Variant};
+use myogrip_train::cmaes::{Cma, CmaConfig, Variant};
 
 /// This thread's CPU time in nanoseconds (Linux), or wall time if unavailable.
 fn cpu_ns(fallback: Instant) -> u128 {

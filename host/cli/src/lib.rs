@@ -1,14 +1,17 @@
-//! The `myogrip` command line.
+//! The `myogrip` command line: one module per subcommand, each parsing its flags and calling
+//! the libraries below it (`myogrip-train`, `myogrip-world`, `myogrip-can`). Nothing else
+//! depends on this crate; the only logic here that is not argument handling is
+//! [`vectors`], the test-vector writer, which only `myogrip vectors` uses.
 use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
 
+pub mod bench;
 pub mod eval;
 pub mod features;
 pub mod flash;
 pub mod model;
 pub mod reproduce;
-pub mod sim;
 pub mod train;
 pub mod vectors;
 
@@ -33,14 +36,14 @@ enum Command {
     /// Check (or --regenerate) the test vectors: EMG → features → network → frames.
     Vectors(vectors::VectorsArgs),
     /// Write the simulated hand (joints, limits, Eq. 20 motors) as MuJoCo MJCF.
-    ExportMjcf(sim::ExportMjcfArgs),
+    ExportMjcf(bench::ExportMjcfArgs),
     /// Evolve a controller with CMA-ES in the simulated hand (docs/training.md).
     Train(Box<train::TrainArgs>),
     /// Closed-loop pickup of objects by a model on held-out EMG, judged by docs/method.md §6.12.
     Eval(Box<eval::EvalArgs>),
     /// Benchmarks (physics cost of the pickup episode).
     #[command(subcommand)]
-    Bench(sim::BenchCommand),
+    Bench(bench::BenchCommand),
     /// Send a model file to the controller over CAN (SocketCAN: vcan0, can0).
     Flash(flash::FlashArgs),
     /// Regenerate the paper's results (Table 3 with Fig. 4).
@@ -54,8 +57,8 @@ pub fn main() -> ExitCode {
         Command::Features(args) => features::run(&args),
         Command::Model(cmd) => model::run(&cmd),
         Command::Vectors(args) => vectors::run(&args),
-        Command::ExportMjcf(args) => sim::export_mjcf(&args),
-        Command::Bench(cmd) => sim::run_bench(&cmd),
+        Command::ExportMjcf(args) => bench::export_mjcf(&args),
+        Command::Bench(cmd) => bench::run_bench(&cmd),
         Command::Train(args) => train::run(&args),
         Command::Eval(args) => eval::run(&args),
         Command::Flash(args) => flash::run(&args),

@@ -9,7 +9,7 @@ use std::time::Instant;
 use anyhow::{Context, bail};
 
 use super::table3::{AgentId, Config, NOTES_FILE};
-use crate::train::{
+use crate::run::{
     CHECKPOINT_FILE, Ending as RunEnding, LogRow, MODEL_FILE, Progress, Run, Settings, TrainState,
 };
 
@@ -121,7 +121,7 @@ impl Progress for Notes {
 mod tests {
     use super::*;
     use crate::reproduce::table3::Overrides;
-    use crate::train::Scale;
+    use crate::run::Scale;
     use myogrip_world::emg_data::Participant;
 
     fn config() -> Config {

@@ -278,7 +278,7 @@ fn draw(
     path: &Path,
     f: impl FnOnce(&DrawingArea<BitMapBackend<'_>, plotters::coord::Shift>, bool) -> anyhow::Result<()>,
 ) -> anyhow::Result<()> {
-    let text = crate::train::outputs::register_font();
+    let text = crate::run::outputs::register_font();
     let tmp = path.with_extension("tmp.png");
     {
         let root = BitMapBackend::new(&tmp, SIZE).into_drawing_area();

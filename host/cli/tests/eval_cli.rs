@@ -117,7 +117,7 @@ fn eval_names_a_corrupt_model_and_an_unknown_object() {
 fn the_shipped_agent_picks_up_and_releases_both_training_objects() {
     let agent = concat!(
         env!("CARGO_MANIFEST_DIR"),
-        "/../tests/data/agent-A1.myogrip"
+        "/../../tests/data/agent-A1.myogrip"
     );
     let stdout = stdout_of_success(Command::new(BIN).args([
         "eval",

@@ -7,7 +7,7 @@
 //! `CMA_diagonal=True` for the separable rows; median of seeds 1–11), on 2026-12-12 (machine date).
 //! The problem definitions there and here must stay identical.
 
-use myogrip_host::cmaes::{Cma, CmaConfig, Variant};
+use myogrip_train::cmaes::{Cma, CmaConfig, Variant};
 
 const TARGET: f64 = 1e-8;
 

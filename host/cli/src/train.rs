@@ -1,4 +1,4 @@
-//! `myogrip train`: evolve a controller (see [`crate::train`]).
+//! `myogrip train`: evolve a controller (see [`myogrip_train::run`]).
 use std::path::PathBuf;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -11,9 +11,11 @@ use myogrip_shared::emg::CalibrationStatistic;
 use myogrip_shared::model::TimeBase;
 use myogrip_shared::network::Wiring;
 
-use crate::cmaes::Variant;
-use crate::train::outputs::parse_calibration;
-use crate::train::{Ending, LogRow, MODEL_FILE, Progress, Run, SUMMARY_FILE, Scale, Settings};
+use myogrip_train::cmaes::Variant;
+use myogrip_train::run::outputs::parse_calibration;
+use myogrip_train::run::{
+    Ending, LogRow, MODEL_FILE, Progress, Run, SUMMARY_FILE, Scale, Settings,
+};
 use myogrip_world::emg_data::args::EmgArgs;
 
 #[derive(Args, Debug)]
@@ -320,5 +322,72 @@ impl Progress for Bar {
         if let Some(bar) = self.bar.take() {
             bar.finish();
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use std::path::PathBuf;
+
+    use clap::Parser;
+    use myogrip_train::reproduce::table3::{AgentId, Config, Overrides};
+    use myogrip_train::run::Scale;
+    use myogrip_world::emg_data::Participant;
+
+    use super::*;
+
+    #[derive(Parser)]
+    struct Train {
+        #[command(flatten)]
+        args: TrainArgs,
+    }
+
+    fn config(scale: Scale, overrides: Overrides) -> Config {
+        Config {
+            scale,
+            out: PathBuf::from("/tmp/t3"),
+            participants: vec![Participant::A, Participant::F, Participant::A],
+            datasets: vec![2, 1],
+            seed: 5,
+            emg_seed: 3,
+            threads: 0,
+            overrides,
+            command_line: String::new(),
+        }
+    }
+
+    /// The recorded `myogrip train` command builds the very settings the agent got.
+    #[test]
+    fn the_recorded_train_command_has_the_agents_settings() {
+        let overrides = Overrides {
+            generations: Some(2),
+            population: Some(4),
+        };
+        for (scale, overrides) in [
+            (Scale::Quick, overrides),
+            (Scale::Paper, Overrides::default()),
+        ] {
+            let c = config(scale, overrides);
+            for id in c.agents() {
+                let [train, eval] = c.agent_commands(id);
+                assert!(eval.contains("--positions 10"), "{eval}");
+                let words = train.split_whitespace().skip(1);
+                let args = Train::try_parse_from(words).unwrap().args;
+                let settings = settings(&args).unwrap();
+                assert_eq!(settings, c.settings(id), "{train}");
+            }
+        }
+        // F at paper scale: 300 generations (2 channels), A: 250.
+        let c = config(Scale::Paper, Overrides::default());
+        let f = AgentId {
+            participant: Participant::F,
+            dataset: 1,
+        };
+        assert_eq!(c.settings(f).generations, 300);
+        let a = AgentId {
+            participant: Participant::A,
+            ..f
+        };
+        assert_eq!(c.settings(a).generations, 250);
     }
 }

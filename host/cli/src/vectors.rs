@@ -1,7 +1,8 @@
 //! Test vectors as files (`shared/vectors/`): EMG samples → features → network outputs →
 //! joint-target frames, produced here by `myogrip-shared`'s fixed-point chain and replayed
 //! by every other implementation that must agree bit for bit (the host tests now, the
-//! firmware under QEMU later). `myogrip vectors` checks them; `--regenerate` rewrites them.
+//! firmware under QEMU later). `myogrip vectors` ([`run`]) checks them; `--regenerate`
+//! rewrites them.
 //!
 //! Files:
 //! - `model.myogrip` — a seeded random model (8-30-16, full wiring: the largest network), its
@@ -17,7 +18,7 @@
 //!   with the tick's time;
 //! - `ticks-layered.csv`, `frames-layered.log` — the same for `model-layered.myogrip`.
 use std::fmt::Write as _;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use anyhow::{Context, anyhow, bail};
 use myogrip_can::candump;
@@ -27,11 +28,10 @@ use myogrip_shared::joints::{JOINT_COUNT, TOUCH_COUNT};
 use myogrip_shared::model::Model;
 use myogrip_shared::network::{NetworkQ, Topology, Wiring, targets_centideg};
 use myogrip_shared::protocol::{JointAngles, Message, encode_raw};
+use myogrip_world::model_file;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, Normal};
-
-use myogrip_world::model_file;
 
 /// Seed of the vectors' EMG noise and model weights.
 pub const SEED: u64 = 20_261_212;
@@ -243,4 +243,31 @@ fn first_difference(a: &[u8], b: &[u8]) -> usize {
             _ => return n,
         }
     }
+}
+
+/// Where the vectors live in this source tree.
+pub const DEFAULT_DIR: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../../shared/vectors");
+
+#[derive(clap::Args, Debug)]
+pub struct VectorsArgs {
+    /// The vectors folder.
+    #[arg(long, default_value = DEFAULT_DIR)]
+    pub dir: PathBuf,
+    /// Rewrite the files from the current code instead of checking them.
+    #[arg(long)]
+    pub regenerate: bool,
+}
+
+pub fn run(args: &VectorsArgs) -> anyhow::Result<()> {
+    if args.regenerate {
+        regenerate(&args.dir)?;
+        println!("wrote the test vectors into {}", args.dir.display());
+    } else {
+        check(&args.dir)?;
+        println!(
+            "test vectors in {} match the current code",
+            args.dir.display()
+        );
+    }
+    Ok(())
 }

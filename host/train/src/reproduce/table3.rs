@@ -18,7 +18,7 @@ use serde::Serialize;
 use super::training::{Trained, train_agent};
 use super::{figure, report, shell_word, wilcoxon};
 use crate::evaluate::{Pickup, pickups, summarise};
-use crate::train::{MODEL_FILE, Scale, Settings, write_atomic};
+use crate::run::{MODEL_FILE, Scale, Settings, write_atomic};
 use myogrip_world::agent::QuantizedAgent;
 use myogrip_world::emg_data::heldout_inputs;
 use myogrip_world::emg_data::source::EmgSource;
@@ -113,7 +113,7 @@ impl Config {
     }
 
     /// `myogrip train` and `myogrip eval` commands that build and judge `id` alone.
-    fn agent_commands(&self, id: AgentId) -> [String; 2] {
+    pub fn agent_commands(&self, id: AgentId) -> [String; 2] {
         let p = id.participant.letter();
         let (e, d) = (self.emg_seed, id.dataset);
         let dir = self.out.join(id.dir());
@@ -382,13 +382,6 @@ fn human_duration(s: f64) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use clap::Parser;
-
-    #[derive(Parser)]
-    struct Train {
-        #[command(flatten)]
-        args: crate::cli::train::TrainArgs,
-    }
 
     fn config(scale: Scale, overrides: Overrides) -> Config {
         Config {
@@ -412,41 +405,6 @@ mod tests {
             .map(AgentId::label)
             .collect();
         assert_eq!(labels, ["A-2", "A-1", "F-2", "F-1"]);
-    }
-
-    /// The recorded `myogrip train` command builds the very settings the agent got.
-    #[test]
-    fn the_recorded_train_command_has_the_agents_settings() {
-        let overrides = Overrides {
-            generations: Some(2),
-            population: Some(4),
-        };
-        for (scale, overrides) in [
-            (Scale::Quick, overrides),
-            (Scale::Paper, Overrides::default()),
-        ] {
-            let c = config(scale, overrides);
-            for id in c.agents() {
-                let [train, eval] = c.agent_commands(id);
-                assert!(eval.contains("--positions 10"), "{eval}");
-                let words = train.split_whitespace().skip(1);
-                let args = Train::try_parse_from(words).unwrap().args;
-                let settings = crate::cli::train::settings(&args).unwrap();
-                assert_eq!(settings, c.settings(id), "{train}");
-            }
-        }
-        // F at paper scale: 300 generations (2 channels), A: 250.
-        let c = config(Scale::Paper, Overrides::default());
-        let f = AgentId {
-            participant: Participant::F,
-            dataset: 1,
-        };
-        assert_eq!(c.settings(f).generations, 300);
-        let a = AgentId {
-            participant: Participant::A,
-            ..f
-        };
-        assert_eq!(c.settings(a).generations, 250);
     }
 
     #[test]

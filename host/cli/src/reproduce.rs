@@ -1,13 +1,13 @@
-//! `myogrip reproduce`: the paper's results (see [`crate::reproduce`]).
+//! `myogrip reproduce`: the paper's results (see [`myogrip_train::reproduce`]).
 use std::path::PathBuf;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 
 use clap::{Args, Subcommand};
 
-use crate::reproduce::shell_line;
-use crate::reproduce::table3::{self, Config, Ending, Overrides};
-use crate::train::Scale;
+use myogrip_train::reproduce::shell_line;
+use myogrip_train::reproduce::table3::{self, Config, Ending, Overrides};
+use myogrip_train::run::Scale;
 use myogrip_world::emg_data::Participant;
 
 #[derive(Subcommand, Debug)]
