@@ -5,8 +5,9 @@ use std::sync::atomic::{AtomicBool, Ordering};
 
 use clap::{Args, Subcommand};
 
+use myogrip_train::reproduce::config::{Config, Overrides};
 use myogrip_train::reproduce::shell_line;
-use myogrip_train::reproduce::table3::{self, Config, Ending, Overrides};
+use myogrip_train::reproduce::table3::{self, Ending};
 use myogrip_train::run::Scale;
 use myogrip_world::emg_data::Participant;
 

@@ -330,7 +330,7 @@ mod tests {
     use std::path::PathBuf;
 
     use clap::Parser;
-    use myogrip_train::reproduce::table3::{AgentId, Config, Overrides};
+    use myogrip_train::reproduce::config::{AgentId, Config, Overrides};
     use myogrip_train::run::Scale;
     use myogrip_world::emg_data::Participant;
 

@@ -1,4 +1,5 @@
 //! `myogrip reproduce`: the paper's results regenerated from scratch by one command each.
+pub mod config;
 pub mod figure;
 pub mod report;
 pub mod table3;

@@ -1,7 +1,8 @@
 //! `table3.md`: the table for people, beside the paper's numbers.
 use std::fmt::Write as _;
 
-use super::table3::{MARKDOWN_FILE, POSITIONS, SUCCESS_MIN_POSITIONS, Table3};
+use super::config::POSITIONS;
+use super::table3::{MARKDOWN_FILE, SUCCESS_MIN_POSITIONS, Table3};
 
 /// Paper Table 3: every one of the 12 agents picked up and released both objects.
 const PAPER_SUCCESS: &str = "12/12 (100 %)";

@@ -2,10 +2,10 @@
 //! and releases Cuboid0 and Sphere2) with Fig. 4 and its Wilcoxon test.
 //!
 //! Each agent is an ordinary `myogrip train` run in `DIR/agents/<P>-<D>/`, trained with
-//! [`Settings::recipe`], so a rerun skips finished agents and resumes the others from
+//! [`Settings::recipe`](crate::run::Settings::recipe), so a rerun skips finished agents and resumes the others from
 //! their checkpoints, and any agent can be inspected with `myogrip eval` alone.
 use std::collections::BTreeMap;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::sync::Arc;
 use std::sync::atomic::AtomicBool;
 use std::time::Instant;
@@ -13,131 +13,27 @@ use std::time::Instant;
 use anyhow::{Context, anyhow, bail};
 use myogrip_shared::joints::JOINT_COUNT;
 use myogrip_shared::model::Model;
-use serde::Serialize;
-
-use super::training::{Trained, train_agent};
-use super::{figure, report, shell_word, wilcoxon};
-use crate::evaluate::{Pickup, pickups, summarise};
-use crate::run::{MODEL_FILE, Scale, Settings, write_atomic};
 use myogrip_world::agent::QuantizedAgent;
+use myogrip_world::emg_data::Dataset;
 use myogrip_world::emg_data::heldout_inputs;
 use myogrip_world::emg_data::source::EmgSource;
-use myogrip_world::emg_data::{Dataset, Participant};
 use myogrip_world::episode::fitness::theta_sum_deg;
 use myogrip_world::physics::{WorldConfig, objects};
 use myogrip_world::world::Sensors;
+use serde::Serialize;
 
-/// Object positions per agent and object (0 nominal, then jittered).
-pub const POSITIONS: u32 = 10;
+use super::config::{AgentId, Config, Overrides, POSITIONS};
+use super::training::{Trained, train_agent};
+use super::{figure, report, wilcoxon};
+use crate::evaluate::{Pickup, pickups, summarise};
+use crate::run::{MODEL_FILE, Scale, write_atomic};
+
 /// An agent succeeds on an object with at least this many positions (our rule).
 pub const SUCCESS_MIN_POSITIONS: u32 = 8;
 /// The paired steps of the Wilcoxon test: the hand closed (end of grasp) and at the end.
 pub const WILCOXON_STEPS: (u32, u32) = (750, 1200);
 pub const JSON_FILE: &str = "table3.json";
 pub const MARKDOWN_FILE: &str = "table3.md";
-/// The trainer's messages, per agent directory.
-pub const NOTES_FILE: &str = "notes.txt";
-
-/// What to reproduce and where.
-#[derive(Clone, Debug)]
-pub struct Config {
-    pub scale: Scale,
-    pub out: PathBuf,
-    pub participants: Vec<Participant>,
-    pub datasets: Vec<u8>,
-    pub seed: u64,
-    pub emg_seed: u64,
-    /// 0 = one per core; does not change the result.
-    pub threads: usize,
-    pub overrides: Overrides,
-    /// The invocation, shell-quoted (the report names it).
-    pub command_line: String,
-}
-
-/// Budget overrides of the scale (for smoke tests); `None` = the scale's.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize)]
-pub struct Overrides {
-    pub generations: Option<u64>,
-    pub population: Option<usize>,
-}
-
-/// One agent: a participant and its training dataset.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub struct AgentId {
-    pub participant: Participant,
-    pub dataset: u8,
-}
-
-impl AgentId {
-    pub fn label(self) -> String {
-        format!("{}-{}", self.participant.letter(), self.dataset)
-    }
-
-    /// Relative to the output directory.
-    pub fn dir(self) -> PathBuf {
-        Path::new("agents").join(self.label())
-    }
-}
-
-impl Config {
-    /// Participants × datasets in the order given, repeats dropped.
-    pub fn agents(&self) -> Vec<AgentId> {
-        let mut agents = Vec::new();
-        for &participant in &self.participants {
-            for &dataset in &self.datasets {
-                let id = AgentId {
-                    participant,
-                    dataset,
-                };
-                if !agents.contains(&id) {
-                    agents.push(id);
-                }
-            }
-        }
-        agents
-    }
-
-    /// The library recipe for `id` at this scale, with the overrides.
-    pub fn settings(&self, id: AgentId) -> Settings {
-        let emg = EmgSource::synthetic(id.participant, self.emg_seed);
-        let mut s = Settings::recipe(self.scale, emg, id.participant.channels());
-        s.dataset = id.dataset;
-        s.seed = self.seed;
-        if let Some(g) = self.overrides.generations {
-            s.generations = g;
-        }
-        if let Some(p) = self.overrides.population {
-            s.population = p;
-        }
-        s
-    }
-
-    /// `myogrip train` and `myogrip eval` commands that build and judge `id` alone.
-    pub fn agent_commands(&self, id: AgentId) -> [String; 2] {
-        let p = id.participant.letter();
-        let (e, d) = (self.emg_seed, id.dataset);
-        let dir = self.out.join(id.dir());
-        let mut train = format!("myogrip train --participant {p} --emg-seed {e} --dataset {d}");
-        train += &format!(" --seed {}", self.seed);
-        if self.scale == Scale::Quick {
-            train += " --preset quick";
-        }
-        if let Some(g) = self.overrides.generations {
-            train += &format!(" --generations {g}");
-        }
-        if let Some(n) = self.overrides.population {
-            train += &format!(" --population {n}");
-        }
-        train += &format!(" --out {}", shell_word(&dir.display().to_string()));
-        let model = shell_word(&dir.join(MODEL_FILE).display().to_string());
-        let eval = format!(
-            "myogrip eval --model {model} --participant {p} --emg-seed {e} --dataset {d} \
-             --positions {POSITIONS} --json"
-        );
-        [train, eval]
-    }
-}
-
 /// How an invocation ended.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub enum Ending {
@@ -382,30 +278,6 @@ fn human_duration(s: f64) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    fn config(scale: Scale, overrides: Overrides) -> Config {
-        Config {
-            scale,
-            out: PathBuf::from("/tmp/t3"),
-            participants: vec![Participant::A, Participant::F, Participant::A],
-            datasets: vec![2, 1],
-            seed: 5,
-            emg_seed: 3,
-            threads: 0,
-            overrides,
-            command_line: String::new(),
-        }
-    }
-
-    #[test]
-    fn agents_are_participants_by_datasets_without_repeats() {
-        let labels: Vec<String> = config(Scale::Quick, Overrides::default())
-            .agents()
-            .into_iter()
-            .map(AgentId::label)
-            .collect();
-        assert_eq!(labels, ["A-2", "A-1", "F-2", "F-1"]);
-    }
 
     #[test]
     fn durations_read_naturally() {

@@ -8,7 +8,7 @@ use std::time::Instant;
 
 use anyhow::{Context, bail};
 
-use super::table3::{AgentId, Config, NOTES_FILE};
+use super::config::{AgentId, Config, NOTES_FILE};
 use crate::run::{
     CHECKPOINT_FILE, Ending as RunEnding, LogRow, MODEL_FILE, Progress, Run, Settings, TrainState,
 };
@@ -120,7 +120,7 @@ impl Progress for Notes {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::reproduce::table3::Overrides;
+    use crate::reproduce::config::Overrides;
     use crate::run::Scale;
     use myogrip_world::emg_data::Participant;
 
