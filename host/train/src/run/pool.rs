@@ -9,15 +9,15 @@ use std::sync::Mutex;
 
 use anyhow::anyhow;
 use myogrip_shared::network::Topology;
-
-use super::encoding::Encoding;
-use crate::cmaes::ParallelEvaluator;
 use myogrip_world::agent::QuantizedAgent;
 use myogrip_world::emg_data::{EmgInputs, PreparedEmg};
 use myogrip_world::episode::{individual_fitness, run_episode};
 use myogrip_world::physics::objects::ObjectSpec;
 use myogrip_world::physics::{HandWorld, WorldConfig};
 use myogrip_world::schedule::Env;
+
+use super::encoding::Encoding;
+use crate::cmaes::ParallelEvaluator;
 
 /// One worker's worlds.
 struct Worlds {
@@ -98,7 +98,7 @@ impl FitnessPool {
     }
 
     /// Rebuilds every worker's environment-2 worlds with the objects at placement
-    /// `position_index` (0 = nominal, see `sim::objects`): the episodes that follow, of
+    /// `position_index` (0 = nominal, see `physics::objects`): the episodes that follow, of
     /// any individual on any thread, all see that placement.
     pub fn place_objects(&self, position_index: u32) {
         for worlds in &self.worlds {
