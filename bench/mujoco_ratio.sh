@@ -20,7 +20,7 @@ if [ ! -x "$venv/bin/python" ]; then
 fi
 "$venv/bin/python" -m pip install --quiet --disable-pip-version-check "mujoco${MUJOCO_VERSION:+==$MUJOCO_VERSION}"
 
-(cd "$root" && CARGO_TARGET_DIR=$target cargo build --quiet --release -p myogrip-host --bin myogrip)
+(cd "$root" && CARGO_TARGET_DIR=$target cargo build --quiet --release -p myogrip --bin myogrip)
 bin=$target/release/myogrip
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT

@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Reference evaluation counts of pycma (Hansen's CMA-ES) for host/tests/cmaes_functions.rs.
+"""Reference evaluation counts of pycma (Hansen's CMA-ES) for host/train/tests/cmaes_functions.rs.
 
 Run from the workspace root:  python3 bench/pycma/measure.py
 The first run creates a venv in target/pycma-venv and installs `cma` from PyPI into it.

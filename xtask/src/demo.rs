@@ -10,22 +10,14 @@ use anyhow::{Context, Result};
 
 use crate::sh;
 
-const RECORDING: &str = "host/tests/data/emg/biceps_bursts_1khz.csv";
+const RECORDING: &str = "host/cli/tests/data/emg/biceps_bursts_1khz.csv";
 /// The trained agent the SIL tests fly (docs/training.md says how it was made).
 pub const AGENT: &str = "tests/data/agent-A1.myogrip";
 
 fn myogrip() -> Command {
     let mut cmd = Command::new(std::env::var_os("CARGO").unwrap_or_else(|| "cargo".into()));
-    cmd.args([
-        "run",
-        "--quiet",
-        "-p",
-        "myogrip-host",
-        "--bin",
-        "myogrip",
-        "--",
-    ])
-    .current_dir(sh::root());
+    cmd.args(["run", "--quiet", "-p", "myogrip", "--bin", "myogrip", "--"])
+        .current_dir(sh::root());
     cmd
 }
 

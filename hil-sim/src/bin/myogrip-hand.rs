@@ -33,7 +33,7 @@ struct Args {
     /// Log the bus (candump -l format).
     #[arg(long)]
     log: Option<PathBuf>,
-    /// Write each finished episode's trace (CSV, host::tasks::trace_csv).
+    /// Write each finished episode's trace (CSV, myogrip_world::episode::trace_csv).
     #[arg(long)]
     trace: Option<PathBuf>,
     /// Replay a candump log through the hand offline, in lock-step.

@@ -22,7 +22,7 @@ pub struct ExportMjcfArgs {
     /// Object position index (0 = nominal spot under the palm).
     #[arg(long, default_value_t = 0)]
     pub position: u32,
-    /// Object file (default: the built-in host/data/objects.toml).
+    /// Object file (default: the built-in host/world/data/objects.toml).
     #[arg(long, value_name = "FILE")]
     pub objects: Option<PathBuf>,
 }

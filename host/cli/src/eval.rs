@@ -37,7 +37,7 @@ pub struct EvalArgs {
     /// Positions per object (0 = nominal, then jittered; see objects.toml).
     #[arg(long, default_value_t = 1)]
     pub positions: u32,
-    /// Write every episode's trace as `DIR/OBJECT-POSITION.csv` (tasks::trace_csv: exact
+    /// Write every episode's trace as `DIR/OBJECT-POSITION.csv` (episode::trace_csv: exact
     /// to the bit, the format the simulated CAN hand writes).
     #[arg(long, value_name = "DIR")]
     pub trace: Option<PathBuf>,

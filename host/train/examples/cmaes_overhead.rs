@@ -1,5 +1,5 @@
 //! CMA-ES cost per generation at the trainer's size (n = 1666, λ = 50), excluding the
-//! fitness evaluations: `cargo run --release --example cmaes_overhead -p myogrip-host`.
+//! fitness evaluations: `cargo run --release --example cmaes_overhead -p myogrip-train`.
 //!
 //! Prints one JSON line. `*_ms` are this thread's CPU time (from
 //! /proc/thread-self/schedstat, so other processes on a busy machine do not inflate

@@ -97,7 +97,7 @@ pub const SIL_BINARIES: &[SilBinary] = &[
         extra_bins: &[
             ("myogrip-hil-sim", "myogrip-hand"),
             ("myogrip-hil-sim", "myogrip-controller"),
-            ("myogrip-host", "myogrip"),
+            ("myogrip", "myogrip"),
         ],
         extra_features: &[],
         prepare: None,

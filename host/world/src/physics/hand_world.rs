@@ -31,7 +31,7 @@ pub struct WorldConfig {
     /// palm, no base joints) the scripted grasp holds Cuboid0 and Sphere2 each at 7 of 8
     /// jittered positions with 1 (with 2: 7 and 6 of 8), and every substep
     /// re-assembles and re-factors each multibody's mass matrix, most of a step's time:
-    /// 1 costs ~40 % less than 2 (`host/examples/hold_sweep.rs` prints both).
+    /// 1 costs ~40 % less than 2 (`host/world/examples/hold_sweep.rs` prints both).
     pub solver_iterations: usize,
     /// rapier `length_unit` (m): tolerances scale with it; the hand's size is ~0.05 m.
     pub length_unit_m: f32,

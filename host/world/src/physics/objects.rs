@@ -1,4 +1,4 @@
-//! The objects of docs/method.md §6.8, read from a TOML file (`host/data/objects.toml` is embedded
+//! The objects of docs/method.md §6.8, read from a TOML file (`host/world/data/objects.toml` is embedded
 //! as the default; its header documents every field), and where each one starts.
 use std::path::Path;
 
@@ -141,7 +141,7 @@ impl ObjectSet {
     }
 }
 
-/// The embedded `host/data/objects.toml`.
+/// The embedded `host/world/data/objects.toml`.
 pub fn builtin() -> ObjectSet {
     parse(BUILTIN_TOML).expect("the embedded objects.toml is checked by the tests")
 }
