@@ -2,7 +2,7 @@
 //! ([`world`]), the paper's schedule ([`schedule`]), the rapier hand and its objects
 //! ([`physics`]), the EMG a controller sees ([`emg_data`]), the network under test
 //! ([`agent`]), episodes with their fitness and success rule ([`episode`]), model files
-//! ([`model_file`]) and the scripted bench pickup with the MuJoCo export ([`bench`]).
+//! ([`model_file`]) and the scripted bench pickup with the MuJoCo export ([`bench`](mod@bench)).
 //!
 //! Modules depend only on modules listed before them here (and on `shared`): world,
 //! schedule, emg_data, agent and model_file on nothing in this crate above them; physics on

@@ -17,7 +17,7 @@
 //!   (contype/conaffinity), as the rapier collision groups do. Friction per geom as in
 //!   rapier (MuJoCo combines by max, rapier by average: equal when both sides agree).
 //! - `timestep` = one control step, gravity −9.81 along Y, `implicitfast` integrator.
-//! - `<custom>` numerics carry the scripted pickup of [`super::episode`] (grasp targets,
+//! - `<custom>` numerics carry the scripted pickup of [`super::pickup`] (grasp targets,
 //!   step counts, lift) so `bench/mujoco_episode.py` replays exactly that script.
 use std::fmt::Write;
 

@@ -133,7 +133,7 @@ pub fn write_file(path: &std::path::Path, trace: &Trace) -> anyhow::Result<()> {
         .with_context(|| format!("writing {}", path.display()))
 }
 
-/// Reads a trace written by [`write`].
+/// Reads a trace written by [`write()`].
 pub fn read(input: impl BufRead) -> anyhow::Result<Trace> {
     let mut lines = input.lines();
     let head = lines.next().context("empty trace file")??;
