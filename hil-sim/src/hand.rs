@@ -27,22 +27,23 @@ use std::time::{Duration, Instant};
 
 use anyhow::{Context, bail};
 use embedded_can::Frame;
-use myogrip_host::can_link::{CanLink, LinkError};
-use myogrip_host::emg_data::{Motion, Sequence, step_motions};
-use myogrip_host::episode::world::{Sensors, World};
-use myogrip_host::sim::{HandWorld, WorldConfig, objects};
-use myogrip_host::tasks::fitness::{env1_step, env2_step};
-use myogrip_host::tasks::{Env, StepRecord, Trace, base_height_m};
+use myogrip_can::link::{CanLink, LinkError};
 use myogrip_shared::joints::JOINT_COUNT;
 use myogrip_shared::protocol::{
     self, AckStatus, DETAIL_NONE, Fault, FaultReason, HandHeartbeat, JointAngles, Message, Node,
     NodeState, PROTOCOL_VERSION, RawFrame, Touch, TouchMask, id,
 };
+use myogrip_world::emg_data::{Motion, Sequence, step_motions};
+use myogrip_world::episode::fitness::{env1_step, env2_step};
+use myogrip_world::episode::{StepRecord, Trace};
+use myogrip_world::physics::{HandWorld, WorldConfig, objects};
+use myogrip_world::schedule::{Env, base_height_m};
+use myogrip_world::world::{Sensors, World};
 
 use crate::buslog::BusLog;
 
-/// Episode steps (docs/method.md §2: Tgen = 1200).
-pub const EPISODE_STEPS: u32 = 1200;
+/// Steps per episode: the paper's schedule.
+pub use myogrip_world::schedule::EPISODE_STEPS;
 /// Ticks between heartbeats in lock-step: 100 ms at the 10 ms control period.
 pub const HEARTBEAT_TICKS: u32 = 10;
 /// Ticks without a controller heartbeat before the hand reports it lost (300 ms).
@@ -436,7 +437,7 @@ pub fn run<L: CanLink>(
 
 fn finish(trace: &Trace, hand: &Hand, outputs: &mut Outputs) -> anyhow::Result<()> {
     if let Some(path) = &outputs.trace {
-        myogrip_host::tasks::trace_csv::write_file(path, trace)?;
+        myogrip_world::episode::trace_csv::write_file(path, trace)?;
     }
     if let Some(log) = &mut outputs.log {
         log.flush();
@@ -469,7 +470,7 @@ pub fn replay(text: &str, hand: &mut Hand) -> anyhow::Result<Vec<Trace>> {
         if line.trim().is_empty() {
             continue;
         }
-        let parsed = myogrip_host::candump::parse_line(line)
+        let parsed = myogrip_can::candump::parse_line(line)
             .with_context(|| format!("log line {}", n + 1))?;
         if sent_by_hand(parsed.frame.raw_id()) || parsed.frame.is_extended() {
             continue;

@@ -5,9 +5,9 @@
 use std::time::Duration;
 
 use anyhow::{Context, Result, anyhow};
-use myogrip_host::can_link::{CanLink, MemoryBus};
-use myogrip_host::emg_data::{Dataset, EmgRecording};
-use myogrip_host::tasks::Trace;
+use myogrip_can::link::{CanLink, MemoryBus};
+use myogrip_world::emg_data::{Dataset, EmgRecording};
+use myogrip_world::episode::Trace;
 
 use crate::controller::{self, ControllerOptions, Injections};
 use crate::hand::{self, Hand, HandOptions, Outputs, Pacing, RunLimits};

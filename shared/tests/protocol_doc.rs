@@ -21,6 +21,10 @@ fn the_incompatibility_table_lists_every_code_with_its_words() {
             .iter()
             .find(|r| r.get(1) == Some(&code) && r.get(2) == Some(&name))
             .unwrap_or_else(|| panic!("docs/protocol.md has no row `| {code} | {name} | …`"));
-        assert_eq!(row.get(3).map(String::as_str), Some(reason.description()), "{name}");
+        assert_eq!(
+            row.get(3).map(String::as_str),
+            Some(reason.description()),
+            "{name}"
+        );
     }
 }

@@ -20,7 +20,7 @@ use serde_json::Value;
 
 use crate::{setup, sh, sil};
 
-const RECORDING: &str = "host/tests/data/emg/biceps_bursts_1khz.csv";
+const RECORDING: &str = "host/cli/tests/data/emg/biceps_bursts_1khz.csv";
 /// The training run's folder, relative to the workspace root (the SIL VM carries the
 /// model file at this same relative path).
 const TRAIN_DIR: &str = "target/demo/train";
@@ -36,7 +36,7 @@ fn myogrip() -> Command {
         "--quiet",
         "--release",
         "-p",
-        "myogrip-host",
+        "myogrip",
         "--bin",
         "myogrip",
         "--",

@@ -7,8 +7,8 @@ use std::time::Duration;
 use clap::Parser;
 use myogrip_hil_sim::buslog::BusLog;
 use myogrip_hil_sim::controller::{self, ControllerOptions, Injections};
-use myogrip_host::cli::emg_args::EmgArgs;
-use myogrip_host::emg_data::Dataset;
+use myogrip_world::emg_data::Dataset;
+use myogrip_world::emg_data::args::EmgArgs;
 
 #[derive(Parser, Debug)]
 #[command(
@@ -97,7 +97,7 @@ fn run(args: Args) -> anyhow::Result<()> {
         Some(p) => Some(std::fs::read(p)?),
         None => None,
     };
-    let link = myogrip_host::can_link::open(&args.iface)?;
+    let link = myogrip_can::link::open(&args.iface)?;
     let opts = ControllerOptions {
         recording,
         trained_on: Dataset::from_number(args.dataset)?,

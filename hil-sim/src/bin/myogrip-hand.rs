@@ -33,7 +33,7 @@ struct Args {
     /// Log the bus (candump -l format).
     #[arg(long)]
     log: Option<PathBuf>,
-    /// Write each finished episode's trace (CSV, host::tasks::trace_csv).
+    /// Write each finished episode's trace (CSV, myogrip_world::episode::trace_csv).
     #[arg(long)]
     trace: Option<PathBuf>,
     /// Replay a candump log through the hand offline, in lock-step.
@@ -94,12 +94,12 @@ fn run(args: Args) -> anyhow::Result<()> {
             );
         }
         if let (Some(path), Some(trace)) = (&args.trace, traces.last()) {
-            myogrip_host::tasks::trace_csv::write_file(path, trace)?;
+            myogrip_world::episode::trace_csv::write_file(path, trace)?;
         }
         return Ok(());
     }
     let iface = args.iface.as_deref().unwrap_or("vcan0");
-    let mut link = myogrip_host::can_link::open(iface)?;
+    let mut link = myogrip_can::link::open(iface)?;
     let pacing = if args.realtime {
         Pacing::Realtime
     } else {

@@ -13,13 +13,14 @@ use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
 use anyhow::{Context, Result, bail, ensure};
-use myogrip_host::can_link::{CanLink, SocketLink};
-use myogrip_host::emg_data::{Dataset, Participant, synthetic};
-use myogrip_host::sim::{HandWorld, WorldConfig, objects};
-use myogrip_host::tasks::{Env, Outcome, Trace, run_episode, trace_csv};
+use myogrip_can::link::{CanLink, SocketLink};
 use myogrip_shared::model::{Model, TimeBase};
 use myogrip_shared::protocol::{self, Message, NodeState, RawFrame, image_crc32};
 use myogrip_tests::Trial;
+use myogrip_world::emg_data::{Dataset, Participant, synthetic};
+use myogrip_world::episode::{Outcome, Trace, run_episode, trace_csv};
+use myogrip_world::physics::{HandWorld, WorldConfig, objects};
+use myogrip_world::schedule::Env;
 
 const IFACE: &str = "vcan0";
 const DEFAULT_MODEL: &str = "tests/data/agent-A1.myogrip";
@@ -39,10 +40,6 @@ struct Ctx {
 
 fn main() -> ExitCode {
     let tests: &[Test] = &[
-        (
-            "incompatibility_names_match_the_firmware",
-            incompatibility_table,
-        ),
         ("flash_then_pickup_cuboid0_is_the_trainers_episode", |c| {
             pickup(c, "Cuboid0")
         }),
@@ -283,10 +280,10 @@ fn reference(image: &[u8], object: &str) -> Result<Trace> {
     let model = Model::decode(image).map_err(|e| anyhow::anyhow!("{e}"))?;
     let rec = synthetic::recording(
         Participant::A,
-        myogrip_host::train::source::DEFAULT_EMG_SEED,
+        myogrip_world::emg_data::source::DEFAULT_EMG_SEED,
     );
-    let emg = myogrip_host::evaluate::heldout_inputs(&model, &rec, Dataset::One)?;
-    let controller = myogrip_host::tasks::Controller::from_model(&model);
+    let emg = myogrip_world::emg_data::heldout_inputs(&model, &rec, Dataset::One)?;
+    let controller = myogrip_world::agent::QuantizedAgent::from_model(&model);
     let mut network = controller.network().map_err(|e| anyhow::anyhow!("{e:?}"))?;
     let set = objects::builtin();
     let mut world = HandWorld::new(&WorldConfig::default(), set.get(object), 0);
@@ -332,30 +329,6 @@ fn first_difference(got: &Trace, want: &Trace) -> Option<String> {
 }
 
 // ---- tests -------------------------------------------------------------------------------------
-
-fn incompatibility_table(_: &Ctx) -> Result<()> {
-    use myogrip_firmware::controller::Incompatibility as I;
-    let all = [
-        I::PaperTimeBase,
-        I::TooManyChannels,
-        I::RateMismatch,
-        I::WindowLongerThanTick,
-        I::ControlPeriodTooShort,
-        I::JointTableMismatch,
-        I::ImageTooLarge,
-        I::Schedule,
-    ];
-    for (i, inc) in all.iter().enumerate() {
-        ensure!(
-            usize::from(inc.code()) == i + 1,
-            "{inc:?} has code {}",
-            inc.code()
-        );
-        let name = myogrip_host::cli::flash::incompatibility_name(inc.code());
-        ensure!(!name.starts_with("unknown"), "{inc:?} has no name");
-    }
-    Ok(())
-}
 
 /// Flash over CAN, then one lock-step pickup; checks the lift and bit-exactness.
 fn pickup(ctx: &Ctx, object: &str) -> Result<()> {
@@ -625,7 +598,7 @@ fn fault_run(
 /// Bus-time stamps of the frames with `id` in a controller log.
 fn times_of(log: &str, pred: impl Fn(u16) -> bool) -> Vec<u64> {
     log.lines()
-        .filter_map(|l| myogrip_host::candump::parse_line(l).ok())
+        .filter_map(|l| myogrip_can::candump::parse_line(l).ok())
         .filter(|l| pred(l.frame.raw_id() as u16))
         .map(|l| l.time_us)
         .collect()
@@ -769,7 +742,7 @@ fn rest_then_grasp(ctx: &Ctx, prelude_ms: &str) -> Result<(u64, Vec<TimedFrame>)
     let text = std::fs::read_to_string(&log)?;
     let targets = text
         .lines()
-        .filter_map(|l| myogrip_host::candump::parse_line(l).ok())
+        .filter_map(|l| myogrip_can::candump::parse_line(l).ok())
         .filter(|l| (0x100..0x104).contains(&(l.frame.raw_id() as u16)))
         .map(|l| {
             use embedded_can::Frame;

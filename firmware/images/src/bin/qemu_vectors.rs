@@ -54,7 +54,7 @@ const LAYERED: Vectors = Vectors {
 
 /// Channels of the vectors (emg.csv has three columns).
 const CHANNELS: usize = 3;
-/// Samples in emg.csv (host/src/vectors.rs: 1.5 s at the paper's rate).
+/// Samples in emg.csv (host/cli/src/vectors.rs: 1.5 s at the paper's rate).
 const SAMPLES: usize = 4_002;
 /// ticks.csv columns: tick, sample, touch, 16 outputs, 16 targets.
 const TICK_FIELDS: usize = 3 + 2 * JOINT_COUNT;

@@ -1,0 +1,74 @@
+//! The `myogrip` command line: one module per subcommand, each parsing its flags and calling
+//! the libraries below it (`myogrip-train`, `myogrip-world`, `myogrip-can`). Nothing else
+//! depends on this crate; the only logic here that is not argument handling is
+//! [`vectors`], the test-vector writer, which only `myogrip vectors` uses.
+use std::process::ExitCode;
+
+use clap::{Parser, Subcommand};
+
+pub mod bench;
+pub mod eval;
+pub mod features;
+pub mod flash;
+pub mod model;
+pub mod reproduce;
+pub mod train;
+pub mod vectors;
+
+#[derive(Parser, Debug)]
+#[command(
+    name = "myogrip",
+    version,
+    about = "EMG-driven adaptive grasping for a 16-joint prosthetic hand"
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand, Debug)]
+enum Command {
+    /// iEMG features of a raw EMG recording (CSV), through shared's feature chain.
+    Features(features::FeaturesArgs),
+    /// Create and inspect model files.
+    #[command(subcommand)]
+    Model(model::ModelCommand),
+    /// Check (or --regenerate) the test vectors: EMG → features → network → frames.
+    Vectors(vectors::VectorsArgs),
+    /// Write the simulated hand (joints, limits, Eq. 20 motors) as MuJoCo MJCF.
+    ExportMjcf(bench::ExportMjcfArgs),
+    /// Evolve a controller with CMA-ES in the simulated hand (docs/training.md).
+    Train(Box<train::TrainArgs>),
+    /// Closed-loop pickup of objects by a model on held-out EMG, judged by docs/method.md §6.12.
+    Eval(Box<eval::EvalArgs>),
+    /// Benchmarks (physics cost of the pickup episode).
+    #[command(subcommand)]
+    Bench(bench::BenchCommand),
+    /// Send a model file to the controller over CAN (SocketCAN: vcan0, can0).
+    Flash(flash::FlashArgs),
+    /// Regenerate the paper's results (Table 3 with Fig. 4).
+    #[command(subcommand)]
+    Reproduce(reproduce::ReproduceCommand),
+}
+
+pub fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Features(args) => features::run(&args),
+        Command::Model(cmd) => model::run(&cmd),
+        Command::Vectors(args) => vectors::run(&args),
+        Command::ExportMjcf(args) => bench::export_mjcf(&args),
+        Command::Bench(cmd) => bench::run_bench(&cmd),
+        Command::Train(args) => train::run(&args),
+        Command::Eval(args) => eval::run(&args),
+        Command::Flash(args) => flash::run(&args),
+        Command::Reproduce(cmd) => reproduce::run(&cmd),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(err) => {
+            eprintln!("error: {err:#}");
+            ExitCode::FAILURE
+        }
+    }
+}

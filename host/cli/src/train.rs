@@ -1,0 +1,393 @@
+//! `myogrip train`: evolve a controller (see [`myogrip_train::run`]).
+use std::path::PathBuf;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::Duration;
+
+use anyhow::bail;
+use clap::{Args, ValueEnum};
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use myogrip_shared::emg::CalibrationStatistic;
+use myogrip_shared::model::TimeBase;
+use myogrip_shared::network::Wiring;
+
+use myogrip_train::cmaes::Variant;
+use myogrip_train::run::outputs::parse_calibration;
+use myogrip_train::run::{
+    Ending, LogRow, MODEL_FILE, Progress, Run, SUMMARY_FILE, Scale, Settings,
+};
+use myogrip_world::emg_data::args::EmgArgs;
+
+#[derive(Args, Debug)]
+pub struct TrainArgs {
+    #[command(flatten)]
+    pub emg: EmgArgs,
+    /// Training dataset; the other one is held out for choosing the agent.
+    #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u8).range(1..=2))]
+    pub dataset: u8,
+    /// EMG time base: realtime (what the firmware runs) or paper (one frame per step).
+    #[arg(long, value_enum, default_value_t = TimeBaseArg::Realtime)]
+    pub timebase: TimeBaseArg,
+    /// Generations (paper: 250, 300 for a 2-channel participant).
+    #[arg(long)]
+    pub generations: Option<u64>,
+    /// Population λ (paper: 50).
+    #[arg(long)]
+    pub population: Option<usize>,
+    /// Training seed (CMA-ES sampling).
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Worker threads (0 = one per core). Does not change the result.
+    #[arg(long, default_value_t = 0)]
+    pub threads: usize,
+    /// CMA-ES covariance model.
+    #[arg(long, value_enum, default_value_t = CmaArg::Sep)]
+    pub cma: CmaArg,
+    /// Initial step size σ0 (the paper: 0.5).
+    #[arg(long)]
+    pub sigma0: Option<f64>,
+    /// Hidden neurons (the paper: 30).
+    #[arg(long)]
+    pub hidden: Option<u8>,
+    /// Network wiring: layered (the paper's: each neuron's own state is its only
+    /// recurrence), layered-bias, or full (a hidden-to-hidden recurrence and biases).
+    #[arg(long, value_parser = parse_wiring)]
+    pub wiring: Option<Wiring>,
+    /// The statistic of the training dataset's iEMG frames that calibrates `iemgmax`:
+    /// `max` (the loudest frame, Eq. 25 literally) or a percentile such as `p95` (the
+    /// recipe's default, docs/training.md).
+    #[arg(long, value_parser = parse_calibration)]
+    pub calibration: Option<CalibrationStatistic>,
+    /// Environment 1 (open/close, no object) with or without the floor under the hand (the
+    /// recipe's default: off).
+    #[arg(long, value_enum)]
+    pub env1_floor: Option<OnOff>,
+    /// Let the CMA-ES mean compete with the final population for the agent (`on` when
+    /// given without a value).
+    #[arg(long, value_enum, num_args = 0..=1, default_missing_value = "on")]
+    pub mean_candidate: Option<OnOff>,
+    /// Place the objects anew every generation (one placement per generation, shared by
+    /// all its individuals) instead of at the nominal placement (`on` when given without
+    /// a value).
+    #[arg(long, value_enum, num_args = 0..=1, default_missing_value = "on")]
+    pub vary_placement: Option<OnOff>,
+    /// Choose the agent by its held-out fitness summed over this many placements (0 =
+    /// nominal, then jittered; default 1).
+    #[arg(long, value_parser = clap::value_parser!(u32).range(1..=100))]
+    pub selection_placements: Option<u32>,
+    /// Scale of the EMG-input weights in CMA-ES's coordinates (docs/training.md).
+    #[arg(long)]
+    pub emg_weight_scale: Option<f64>,
+    /// `quick`: λ 24 and 80 generations of the same recipe, a few minutes on 2 cores.
+    #[arg(long, value_enum)]
+    pub preset: Option<Preset>,
+    /// Output directory (model.myogrip, log.csv, fitness.png, checkpoint.bin, summary.json).
+    #[arg(long, required_unless_present = "resume")]
+    pub out: Option<PathBuf>,
+    /// Continue the run in DIR from its checkpoint (its settings; --generations may raise
+    /// the total).
+    #[arg(long, value_name = "DIR", conflicts_with = "out")]
+    pub resume: Option<PathBuf>,
+    /// No progress bar (one line per generation instead).
+    #[arg(long)]
+    pub quiet: bool,
+}
+
+#[derive(Clone, Copy, Debug, ValueEnum)]
+pub enum TimeBaseArg {
+    Realtime,
+    Paper,
+}
+
+#[derive(Clone, Copy, Debug, ValueEnum)]
+pub enum CmaArg {
+    /// Separable (diagonal) CMA-ES: O(n) per sample.
+    Sep,
+    /// Full-covariance CMA-ES with Hansen's defaults.
+    Full,
+}
+
+#[derive(Clone, Copy, Debug, ValueEnum)]
+pub enum OnOff {
+    On,
+    Off,
+}
+
+impl OnOff {
+    pub fn is_on(self) -> bool {
+        matches!(self, OnOff::On)
+    }
+}
+
+#[derive(Clone, Copy, Debug, ValueEnum)]
+pub enum Preset {
+    Quick,
+}
+
+/// The run's settings from the arguments (paper defaults, then the preset, then flags).
+pub fn settings(args: &TrainArgs) -> anyhow::Result<Settings> {
+    let emg = args.emg.source()?;
+    // The recording is made (or read) again by the run; this only learns its channels.
+    let channels = emg.load()?.channels;
+    let scale = match args.preset {
+        Some(Preset::Quick) => Scale::Quick,
+        None => Scale::Paper,
+    };
+    let mut s = Settings::recipe(scale, emg, channels);
+    s.dataset = args.dataset;
+    s.time_base = match args.timebase {
+        TimeBaseArg::Realtime => TimeBase::Realtime,
+        TimeBaseArg::Paper => TimeBase::Paper,
+    };
+    s.seed = args.seed;
+    s.variant = match args.cma {
+        CmaArg::Sep => Variant::Separable,
+        CmaArg::Full => Variant::Full,
+    };
+    if let Some(p) = args.population {
+        s.population = p;
+    }
+    if let Some(g) = args.generations {
+        s.generations = g;
+    }
+    if let Some(h) = args.hidden {
+        s.hidden = h;
+    }
+    if let Some(w) = args.wiring {
+        s.wiring = w;
+    }
+    if let Some(c) = args.calibration {
+        s.calibration = c;
+    }
+    if let Some(m) = args.mean_candidate {
+        s.mean_candidate = m.is_on();
+    }
+    if let Some(v) = args.vary_placement {
+        s.vary_placement = v.is_on();
+    }
+    if let Some(n) = args.selection_placements {
+        s.selection_placements = n;
+    }
+    if let Some(f) = args.env1_floor {
+        s.env1_floor = f.is_on();
+    }
+    if let Some(k) = args.emg_weight_scale {
+        s.emg_weight_scale = k;
+    }
+    if let Some(sigma) = args.sigma0 {
+        s.sigma0 = sigma;
+    }
+    if s.population < 2 {
+        bail!("--population {}: CMA-ES needs at least 2", s.population);
+    }
+    Ok(s)
+}
+
+/// `--wiring NAME`.
+pub fn parse_wiring(name: &str) -> Result<Wiring, String> {
+    Wiring::from_name(name).ok_or_else(|| {
+        let names: Vec<_> = Wiring::ALL.iter().map(|w| w.name()).collect();
+        format!("unknown wiring {name:?}; one of {}", names.join(", "))
+    })
+}
+
+pub fn run(args: &TrainArgs) -> anyhow::Result<()> {
+    let stop = Arc::new(AtomicBool::new(false));
+    {
+        let stop = stop.clone();
+        // First Ctrl-C: finish the generation in progress (its checkpoint) and stop.
+        // Second: exit now; the previous generation's checkpoint is intact (atomic writes).
+        ctrlc::set_handler(move || {
+            if stop.swap(true, Ordering::SeqCst) {
+                eprintln!("\ninterrupted again: exiting without waiting");
+                std::process::exit(130);
+            }
+            eprintln!("\ninterrupted: stopping after this generation (Ctrl-C again to quit now)");
+        })?;
+    }
+    let mut progress = Bar::new(args.quiet);
+    let (dir, ending) = if let Some(dir) = &args.resume {
+        let run = Run {
+            dir: dir.clone(),
+            threads: args.threads,
+            stop: stop.clone(),
+        };
+        (dir.clone(), run.resume(args.generations, &mut progress)?)
+    } else {
+        let dir = args
+            .out
+            .clone()
+            .expect("clap requires --out without --resume");
+        let settings = settings(args)?;
+        eprintln!(
+            "training on {}, dataset {} (held out: {}), {:?} time base, λ = {}, {} generations, \
+             seed {}, {:?} CMA-ES",
+            settings.emg.describe(),
+            settings.dataset,
+            3 - settings.dataset,
+            settings.time_base,
+            settings.population,
+            settings.generations,
+            settings.seed,
+            settings.variant
+        );
+        let run = Run {
+            dir: dir.clone(),
+            threads: args.threads,
+            stop: stop.clone(),
+        };
+        (dir.clone(), run.start(settings, &mut progress)?)
+    };
+    match ending {
+        Ending::Finished => {
+            eprintln!(
+                "wrote {} and {} in {}",
+                MODEL_FILE,
+                SUMMARY_FILE,
+                dir.display()
+            );
+            Ok(())
+        }
+        Ending::Interrupted => {
+            eprintln!(
+                "stopped; continue with: myogrip train --resume {}",
+                dir.display()
+            );
+            std::process::exit(130);
+        }
+    }
+}
+
+/// indicatif on a terminal, one line per generation otherwise.
+struct Bar {
+    bar: Option<ProgressBar>,
+    quiet: bool,
+}
+
+impl Bar {
+    fn new(quiet: bool) -> Bar {
+        Bar { bar: None, quiet }
+    }
+
+    fn line(row: &LogRow) -> String {
+        format!(
+            "best {:.1}  mean {:.1}  best ever {:.1}  σ {:.3}",
+            row.best, row.mean, row.best_ever, row.sigma
+        )
+    }
+}
+
+impl Progress for Bar {
+    fn start(&mut self, done: u64, total: u64) {
+        let target = ProgressDrawTarget::stderr();
+        if self.quiet || target.is_hidden() {
+            return;
+        }
+        let bar = ProgressBar::with_draw_target(Some(total), target);
+        bar.set_style(
+            ProgressStyle::with_template(
+                "gen {pos}/{len} [{bar:30}] {msg}  {elapsed_precise} ETA {eta_precise}",
+            )
+            .expect("a valid template")
+            .progress_chars("=> "),
+        );
+        bar.set_position(done);
+        bar.enable_steady_tick(Duration::from_millis(500));
+        self.bar = Some(bar);
+    }
+
+    fn generation(&mut self, row: &LogRow) {
+        match &self.bar {
+            Some(bar) => {
+                bar.set_position(row.generation);
+                bar.set_message(Self::line(row));
+            }
+            None => eprintln!(
+                "gen {} ({:.0} s): {}",
+                row.generation,
+                row.elapsed_s,
+                Self::line(row)
+            ),
+        }
+    }
+
+    fn message(&mut self, text: &str) {
+        match &self.bar {
+            Some(bar) => bar.println(text),
+            None => eprintln!("{text}"),
+        }
+    }
+
+    fn finish(&mut self) {
+        if let Some(bar) = self.bar.take() {
+            bar.finish();
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use std::path::PathBuf;
+
+    use clap::Parser;
+    use myogrip_train::reproduce::config::{AgentId, Config, Overrides};
+    use myogrip_train::run::Scale;
+    use myogrip_world::emg_data::Participant;
+
+    use super::*;
+
+    #[derive(Parser)]
+    struct Train {
+        #[command(flatten)]
+        args: TrainArgs,
+    }
+
+    fn config(scale: Scale, overrides: Overrides) -> Config {
+        Config {
+            scale,
+            out: PathBuf::from("/tmp/t3"),
+            participants: vec![Participant::A, Participant::F, Participant::A],
+            datasets: vec![2, 1],
+            seed: 5,
+            emg_seed: 3,
+            threads: 0,
+            overrides,
+            command_line: String::new(),
+        }
+    }
+
+    /// The recorded `myogrip train` command builds the very settings the agent got.
+    #[test]
+    fn the_recorded_train_command_has_the_agents_settings() {
+        let overrides = Overrides {
+            generations: Some(2),
+            population: Some(4),
+        };
+        for (scale, overrides) in [
+            (Scale::Quick, overrides),
+            (Scale::Paper, Overrides::default()),
+        ] {
+            let c = config(scale, overrides);
+            for id in c.agents() {
+                let [train, eval] = c.agent_commands(id);
+                assert!(eval.contains("--positions 10"), "{eval}");
+                let words = train.split_whitespace().skip(1);
+                let args = Train::try_parse_from(words).unwrap().args;
+                let settings = settings(&args).unwrap();
+                assert_eq!(settings, c.settings(id), "{train}");
+            }
+        }
+        // F at paper scale: 300 generations (2 channels), A: 250.
+        let c = config(Scale::Paper, Overrides::default());
+        let f = AgentId {
+            participant: Participant::F,
+            dataset: 1,
+        };
+        assert_eq!(c.settings(f).generations, 300);
+        let a = AgentId {
+            participant: Participant::A,
+            ..f
+        };
+        assert_eq!(c.settings(a).generations, 250);
+    }
+}

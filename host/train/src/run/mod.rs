@@ -1,0 +1,433 @@
+//! `myogrip train`: CMA-ES over the fixed-point controller in the rapier hand
+//! (docs/method.md §4.5, §6.10).
+//!
+//! A run is determined by its [`Settings`] (EMG source, dataset, time base, population,
+//! generations, seed, CMA variant, σ0): the same settings give the same model bytes with
+//! any thread count (see [`pool`]). Per generation the run appends a row to `log.csv`,
+//! redraws `fitness.png` and writes `checkpoint.bin` atomically, so Ctrl-C or a crash
+//! loses at most the generation in progress and `--resume DIR` continues bit for bit.
+//! At the end the agent is the individual of the final population with the best
+//! environment-2 fitness on the held-out dataset's sequence 2 (docs/method.md §6.11),
+//! written as `model.myogrip`, with `summary.json`.
+pub mod encoding;
+pub mod outputs;
+pub mod pool;
+pub mod state;
+
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::Instant;
+
+use anyhow::{Context, bail};
+use myogrip_shared::emg::CalibrationStatistic;
+use myogrip_shared::model::TimeBase;
+use myogrip_shared::network::{MAX_HIDDEN, Topology, Wiring};
+use serde::{Deserialize, Serialize};
+
+use crate::cmaes::{CmaConfig, StopCriteria, Variant};
+use myogrip_world::agent::weights_f32;
+use myogrip_world::emg_data::source::{self, EmgSource};
+use myogrip_world::emg_data::{Dataset, prepare};
+use myogrip_world::model_file::encode_model_in;
+use myogrip_world::physics::WorldConfig;
+use myogrip_world::physics::objects;
+use myogrip_world::world::CONTROL_STEP_S;
+pub use outputs::{LogRow, Summary};
+pub use pool::FitnessPool;
+pub use state::TrainState;
+
+/// The paper's λ (docs/method.md §5).
+pub const PAPER_POPULATION: usize = 50;
+/// The paper's Ngen for a 3-channel participant (docs/method.md §5).
+pub const PAPER_GENERATIONS: u64 = 250;
+/// The paper's Ngen for a 2-channel participant (F) (docs/method.md §5).
+pub const PAPER_GENERATIONS_2CH: u64 = 300;
+/// σ0 (docs/method.md §6.10).
+pub const PAPER_SIGMA0: f64 = 0.5;
+
+/// The file names a run writes into its directory.
+pub const MODEL_FILE: &str = "model.myogrip";
+pub const LOG_FILE: &str = "log.csv";
+pub const PLOT_FILE: &str = "fitness.png";
+pub const CHECKPOINT_FILE: &str = "checkpoint.bin";
+pub const SUMMARY_FILE: &str = "summary.json";
+
+/// Everything that determines a run's result (the thread count does not).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Settings {
+    pub emg: EmgSource,
+    /// The training dataset (1 or 2); the other one is held out.
+    pub dataset: u8,
+    pub time_base: TimeBase,
+    pub population: usize,
+    pub generations: u64,
+    pub seed: u64,
+    pub variant: Variant,
+    pub sigma0: f64,
+    /// Hidden neurons (the paper: 30).
+    pub hidden: u8,
+    /// The network's wiring (the paper's: layered; docs/method.md §6.5).
+    pub wiring: Wiring,
+    /// The statistic that calibrates `iemgmax` on the training dataset (docs/method.md §6.4;
+    /// the recipe's choice: docs/training.md).
+    pub calibration: CalibrationStatistic,
+    /// Whether environment 1 (no object) has the floor under the hand, where the
+    /// fingertips' touch sensors fire on it.
+    pub env1_floor: bool,
+    /// Whether the CMA-ES mean competes with the final population for the agent (on the
+    /// held-out sequence 2, like every candidate); the paper picks from the population.
+    pub mean_candidate: bool,
+    /// Whether each generation's pickups place the objects anew (placement
+    /// [`TRAINING_PLACEMENTS`] + generation, the same for the whole generation), instead
+    /// of at the nominal placement every generation.
+    pub vary_placement: bool,
+    /// Placements (0 = nominal, 1.. jittered) over which the final candidates' held-out
+    /// environment-2 fitness is summed to choose the agent (the paper: one).
+    pub selection_placements: u32,
+    /// The scale of the EMG-input weights in CMA-ES's coordinates (1 = the paper's
+    /// isotropic start; see [`encoding`]).
+    pub emg_weight_scale: f64,
+}
+
+impl Settings {
+    /// The paper's defaults for `emg` (generations by channel count).
+    pub fn paper(emg: EmgSource, channels: u8) -> Settings {
+        Settings {
+            emg,
+            dataset: 1,
+            time_base: TimeBase::Realtime,
+            population: PAPER_POPULATION,
+            generations: if channels <= 2 {
+                PAPER_GENERATIONS_2CH
+            } else {
+                PAPER_GENERATIONS
+            },
+            seed: 1,
+            // sep-CMA: the full covariance's O(n²) sampling and O(n³) eigendecomposition
+            // at n = 1666 cost more than an episode batch (see the closing notes of the
+            // trainer issue); `--cma full` selects Hansen's full variant.
+            variant: Variant::Separable,
+            sigma0: PAPER_SIGMA0,
+            hidden: Topology::PAPER.hidden,
+            wiring: Topology::PAPER.wiring,
+            calibration: CalibrationStatistic::Max,
+            env1_floor: true,
+            mean_candidate: false,
+            vary_placement: false,
+            selection_placements: 1,
+            emg_weight_scale: 1.0,
+        }
+    }
+}
+
+/// The first object placement of [`Settings::vary_placement`]'s training generations: far
+/// from the placements `myogrip eval --positions N` tries (0..N), so those stay held out.
+pub const TRAINING_PLACEMENTS: u32 = 1_000_000;
+
+/// How much training a run gets: the paper's budget or a few minutes on two cores.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
+#[serde(rename_all = "lowercase")]
+pub enum Scale {
+    /// A short run (a few minutes on 2 cores); docs/training.md says how it was chosen.
+    Quick,
+    /// The paper's λ 50 and 250 generations (300 for 2 channels).
+    Paper,
+}
+
+impl Scale {
+    pub const fn name(self) -> &'static str {
+        match self {
+            Scale::Quick => "quick",
+            Scale::Paper => "paper",
+        }
+    }
+}
+
+/// The quick scale's budget (docs/training.md, "The recipe"): about Hansen's default λ
+/// for the paper network's 720 weights (4 + ⌊3 ln 720⌋ = 23), and as many generations as
+/// fit in a few minutes on two cores.
+pub const QUICK_POPULATION: usize = 24;
+pub const QUICK_GENERATIONS: u64 = 80;
+
+/// The recipe's choices beyond the paper, at both scales (docs/training.md, "The recipe";
+/// the runs behind them are in docs/lab-notes/): the 95th percentile of the training
+/// dataset's iEMG frames calibrates `iemgmax` instead of the loudest frame, and
+/// environment 1 has no floor under the hand, so its touch inputs carry no signal that
+/// the pickups do not have.
+pub const RECIPE_CALIBRATION: CalibrationStatistic =
+    CalibrationStatistic::Percentile { per_mille: 950 };
+pub const RECIPE_ENV1_FLOOR: bool = false;
+
+impl Settings {
+    /// The recipe at `scale` for `emg`: what `myogrip train` and `myogrip reproduce` run
+    /// without tuning flags. Both scales train the paper's network.
+    pub fn recipe(scale: Scale, emg: EmgSource, channels: u8) -> Settings {
+        let mut s = Settings::paper(emg, channels);
+        s.calibration = RECIPE_CALIBRATION;
+        s.env1_floor = RECIPE_ENV1_FLOOR;
+        if scale == Scale::Quick {
+            s.population = QUICK_POPULATION;
+            s.generations = QUICK_GENERATIONS;
+        }
+        s
+    }
+}
+
+/// How a run ended.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Ending {
+    /// All generations done (or CMA-ES's own stop criterion), model written.
+    Finished,
+    /// Ctrl-C: the checkpoint of the last whole generation is on disk, no model yet.
+    Interrupted,
+}
+
+/// The run's progress reporting (the CLI draws a bar; tests stay quiet).
+pub trait Progress {
+    fn start(&mut self, done: u64, total: u64);
+    fn generation(&mut self, row: &LogRow);
+    fn message(&mut self, text: &str);
+    fn finish(&mut self);
+}
+
+/// No output.
+pub struct Quiet;
+
+impl Progress for Quiet {
+    fn start(&mut self, _: u64, _: u64) {}
+    fn generation(&mut self, _: &LogRow) {}
+    fn message(&mut self, _: &str) {}
+    fn finish(&mut self) {}
+}
+
+/// A run in a directory.
+pub struct Run {
+    pub dir: PathBuf,
+    pub threads: usize,
+    /// Set by Ctrl-C: the run stops after the generation in progress.
+    pub stop: Arc<AtomicBool>,
+}
+
+impl Run {
+    /// Starts a new run in `dir` (created; refuses a directory that already holds a run).
+    pub fn start(&self, settings: Settings, progress: &mut dyn Progress) -> anyhow::Result<Ending> {
+        if self.dir.join(CHECKPOINT_FILE).exists() || self.dir.join(MODEL_FILE).exists() {
+            bail!(
+                "{} already holds a run; use --resume {0} to continue it or choose another --out",
+                self.dir.display()
+            );
+        }
+        std::fs::create_dir_all(&self.dir)
+            .with_context(|| format!("creating {}", self.dir.display()))?;
+        let prepared = Prepared::new(&settings, self.threads)?;
+        let state = TrainState::new(settings, prepared.pool.topology().param_count())?;
+        self.go(state, &prepared, progress)
+    }
+
+    /// Continues the run in `dir` from its checkpoint; `generations` raises the total.
+    pub fn resume(
+        &self,
+        generations: Option<u64>,
+        progress: &mut dyn Progress,
+    ) -> anyhow::Result<Ending> {
+        let mut state = TrainState::read(&self.dir.join(CHECKPOINT_FILE))?;
+        if let Some(g) = generations {
+            state.settings.generations = g;
+        }
+        outputs::truncate_log(&self.dir.join(LOG_FILE), state.rows.len())?;
+        let prepared = Prepared::new(&state.settings, self.threads)?;
+        self.go(state, &prepared, progress)
+    }
+
+    fn go(
+        &self,
+        mut state: TrainState,
+        prepared: &Prepared,
+        progress: &mut dyn Progress,
+    ) -> anyhow::Result<Ending> {
+        let settings = state.settings.clone();
+        for note in prepared.pool.emg().notes() {
+            progress.message(&note.to_string());
+        }
+        let mut cma = state.cma()?;
+        progress.start(cma.generation(), settings.generations);
+        let wall = Instant::now();
+        let elapsed_before = state.elapsed_s;
+        while cma.generation() < settings.generations && cma.stop().is_none() {
+            if self.stop.load(Ordering::SeqCst) {
+                progress.finish();
+                return Ok(Ending::Interrupted);
+            }
+            if settings.vary_placement {
+                let g = u32::try_from(cma.generation()).unwrap_or(u32::MAX);
+                prepared
+                    .pool
+                    .place_objects(TRAINING_PLACEMENTS.saturating_add(g));
+            }
+            let ask = Instant::now();
+            let population = cma.ask().to_vec();
+            let ask_s = ask.elapsed().as_secs_f64();
+            let eval = Instant::now();
+            let scored = prepared.pool.training(&population)?;
+            let eval_s = eval.elapsed().as_secs_f64();
+            // CMA-ES minimises; the paper's fitness is maximised.
+            let losses: Vec<f64> = scored.iter().map(|s| -s.total).collect();
+            let tell = Instant::now();
+            cma.tell(&losses)?;
+            let cma_s = ask_s + tell.elapsed().as_secs_f64();
+            let row = LogRow::new(
+                cma.generation(),
+                cma.evaluations(),
+                &scored,
+                cma.sigma(),
+                state.rows.last().map(|r| r.best_ever),
+                eval_s,
+                cma_s,
+                elapsed_before + wall.elapsed().as_secs_f64(),
+            );
+            state.rows.push(row.clone());
+            state.elapsed_s = row.elapsed_s;
+            state.last_population = population;
+            state.store(&cma);
+            state.write(&self.dir.join(CHECKPOINT_FILE))?;
+            outputs::append_log(&self.dir.join(LOG_FILE), &row)?;
+            if let Err(e) = outputs::plot(&self.dir.join(PLOT_FILE), &state.rows) {
+                progress.message(&format!("fitness.png not drawn: {e:#}"));
+            }
+            progress.generation(&row);
+        }
+        progress.finish();
+        self.finish(&state, prepared, cma.stop().map(|r| format!("{r:?}")))?;
+        Ok(Ending::Finished)
+    }
+
+    /// Picks the agent on the held-out sequence 2 and writes the model and the summary.
+    fn finish(
+        &self,
+        state: &TrainState,
+        prepared: &Prepared,
+        stop_reason: Option<String>,
+    ) -> anyhow::Result<()> {
+        if state.last_population.is_empty() {
+            bail!("the run has no generation to choose an agent from");
+        }
+        // Candidates: the final population, then (if asked) the CMA-ES mean as index λ.
+        let mut candidates = state.last_population.clone();
+        if state.settings.mean_candidate {
+            candidates.push(state.cma()?.mean().to_vec());
+        }
+        let mut heldout = vec![0.0; candidates.len()];
+        for placement in 0..state.settings.selection_placements.max(1) {
+            prepared.pool.place_objects(placement);
+            for (sum, f) in heldout.iter_mut().zip(prepared.pool.heldout(&candidates)?) {
+                *sum += f;
+            }
+        }
+        // First best wins ties: deterministic.
+        let (index, &heldout_fitness) = heldout
+            .iter()
+            .enumerate()
+            .fold(None, |best: Option<(usize, &f64)>, (i, f)| match best {
+                Some((_, b)) if *b >= *f => best,
+                _ => Some((i, f)),
+            })
+            .context("empty population")?;
+        let weights = weights_f32(&prepared.encoding.decode(&candidates[index]));
+        let params = prepared.pool.emg().params;
+        let topology = prepared.pool.topology();
+        let bytes = encode_model_in(params, topology, &weights, state.settings.time_base)?;
+        write_atomic(&self.dir.join(MODEL_FILE), &bytes)?;
+        let threads = prepared.pool.threads();
+        let summary = Summary::new(state, index, heldout_fitness, &bytes, threads, stop_reason);
+        write_atomic(
+            &self.dir.join(SUMMARY_FILE),
+            serde_json::to_string_pretty(&summary)?.as_bytes(),
+        )?;
+        Ok(())
+    }
+}
+
+/// What a run builds once from its settings.
+struct Prepared {
+    pool: FitnessPool,
+    encoding: encoding::Encoding,
+}
+
+impl Prepared {
+    fn new(settings: &Settings, threads: usize) -> anyhow::Result<Prepared> {
+        let rec = settings.emg.load()?;
+        let base = source::base_params(&rec);
+        let dataset = Dataset::from_number(settings.dataset)?;
+        let emg = prepare(
+            &rec,
+            &base,
+            dataset,
+            settings.calibration,
+            settings.time_base,
+            control_period_us(),
+        )?;
+        let objects = objects::builtin();
+        let training = objects.training()?.map(Clone::clone);
+        let topology = Topology {
+            hidden: settings.hidden,
+            wiring: settings.wiring,
+            ..Topology::for_channels(rec.channels)
+        };
+        if !(1..=MAX_HIDDEN).contains(&usize::from(settings.hidden)) {
+            bail!(
+                "--hidden {}: the network takes 1..={MAX_HIDDEN}",
+                settings.hidden
+            );
+        }
+        let encoding = encoding::Encoding::new(topology, rec.channels, settings.emg_weight_scale)?;
+        let cfg = WorldConfig::default();
+        let env1 = WorldConfig {
+            floor: settings.env1_floor,
+            ..cfg
+        };
+        let pool = FitnessPool::new(
+            topology,
+            encoding.clone(),
+            emg,
+            (&cfg, &env1),
+            &training,
+            threads,
+        )?;
+        Ok(Prepared { pool, encoding })
+    }
+}
+
+/// The control step in µs (docs/method.md §6.1) (the period a model stores).
+pub fn control_period_us() -> u32 {
+    (f64::from(CONTROL_STEP_S) * 1e6).round() as u32
+}
+
+/// The CMA-ES configuration of `settings`. Stop criteria are off except numerical
+/// failure: a run lasts its generations.
+pub fn cma_config(settings: &Settings) -> CmaConfig {
+    CmaConfig {
+        variant: settings.variant,
+        lambda: Some(settings.population),
+        sigma0: settings.sigma0,
+        seed: settings.seed,
+        active: true,
+        eigen_gap: None,
+        stop: StopCriteria {
+            target_fitness: None,
+            max_evaluations: None,
+            tol_fun: None,
+            tol_x: None,
+            max_condition: None,
+        },
+    }
+}
+
+/// Writes `path` through a temporary file and a rename, so a reader (or a crash) never
+/// sees half a file.
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> anyhow::Result<()> {
+    let tmp = path.with_extension("tmp");
+    std::fs::write(&tmp, bytes).with_context(|| format!("writing {}", tmp.display()))?;
+    std::fs::rename(&tmp, path).with_context(|| format!("renaming to {}", path.display()))?;
+    Ok(())
+}
