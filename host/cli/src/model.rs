@@ -1,7 +1,6 @@
 //! `myogrip model`: create and inspect model files (format: `myogrip_shared::model`).
 
 use std::fs;
-use std::io::Write;
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, anyhow, bail};
@@ -10,6 +9,7 @@ use myogrip_shared::joints::{JOINTS, TOUCH_COUNT};
 use myogrip_shared::model::{CRC_LEN, Header, JointTable, Model, TimeBase, WeightFormat};
 
 use myogrip_world::emg_data::files::{parse_csv, rate_to_mhz};
+use myogrip_world::files;
 use myogrip_world::model_file::random_model;
 
 #[derive(clap::Subcommand, Debug)]
@@ -153,40 +153,24 @@ fn calibrate(path: &Path, features: FeatureParams) -> anyhow::Result<FeaturePara
         .map_err(|e| anyhow!("{}: too short to calibrate ({e:?})", path.display()))
 }
 
-/// Writes `bytes` to a temporary file next to `path`, syncs it, then moves it into place,
-/// so `path` is never seen half-written. Without `force`, an existing `path` is kept
-/// (the move is a hard link, which fails atomically if the name exists).
+/// Writes `path` whole or not at all; without `force` an existing `path` is kept.
 fn write_atomically(path: &Path, bytes: &[u8], force: bool) -> anyhow::Result<()> {
-    let dir = match path.parent() {
-        Some(p) if !p.as_os_str().is_empty() => p,
-        _ => Path::new("."),
+    let existing = if force {
+        files::Existing::Replace
+    } else {
+        files::Existing::Keep
     };
-    let name = path.file_name().ok_or_else(|| anyhow!("not a file name"))?;
-    let mut tmp_name = std::ffi::OsString::from(".");
-    tmp_name.push(name);
-    tmp_name.push(format!(".tmp{}", std::process::id()));
-    let tmp = dir.join(tmp_name);
-    let result = (|| -> anyhow::Result<()> {
-        let mut f = fs::File::create(&tmp).context("creating the temporary file")?;
-        f.write_all(bytes).context("writing")?;
-        f.sync_all().context("syncing")?;
-        drop(f);
-        if force {
-            fs::rename(&tmp, path).context("moving into place")?;
+    files::write_atomic(path, bytes, existing).map_err(|e| {
+        let exists = e
+            .root_cause()
+            .downcast_ref::<std::io::Error>()
+            .is_some_and(|io| io.kind() == std::io::ErrorKind::AlreadyExists);
+        if exists {
+            anyhow!("exists (pass --force to replace it)")
         } else {
-            match fs::hard_link(&tmp, path) {
-                Ok(()) => {}
-                Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => {
-                    bail!("exists (pass --force to replace it)")
-                }
-                Err(e) => return Err(e).context("moving into place"),
-            }
+            e
         }
-        Ok(())
-    })();
-    // After a rename the temporary name is gone already; otherwise it must go.
-    let _ = fs::remove_file(&tmp);
-    result
+    })
 }
 
 fn inspect(args: &InspectArgs) -> anyhow::Result<()> {

@@ -2,12 +2,15 @@
 //! ([`world`]), the paper's schedule ([`schedule`]), the rapier hand and its objects
 //! ([`physics`]), the EMG a controller sees ([`emg_data`]), the network under test
 //! ([`agent`]), episodes with their fitness and success rule ([`episode`]), model files
-//! ([`model_file`]) and the scripted bench pickup with the MuJoCo export ([`bench`](mod@bench)).
+//! ([`model_file`]), the scripted bench pickup with the MuJoCo export ([`bench`](mod@bench)),
+//! and files written whole or not at all ([`files`]).
 //!
-//! Modules depend only on modules listed before them here (and on `shared`): world,
+//! Modules depend only on modules listed before them here (and on `shared`): files, world,
 //! schedule, emg_data, agent and model_file on nothing in this crate above them; physics on
 //! world; episode on world, schedule, emg_data, agent, physics; bench on all but emg_data
 //! and agent.
+pub mod files;
+
 pub mod world;
 
 pub mod schedule;

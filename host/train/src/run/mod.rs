@@ -29,6 +29,7 @@ use crate::cmaes::{CmaConfig, StopCriteria, Variant};
 use myogrip_world::agent::weights_f32;
 use myogrip_world::emg_data::source::{self, EmgSource};
 use myogrip_world::emg_data::{Dataset, prepare};
+use myogrip_world::files;
 use myogrip_world::model_file::encode_model_in;
 use myogrip_world::physics::WorldConfig;
 use myogrip_world::physics::objects;
@@ -423,11 +424,7 @@ pub fn cma_config(settings: &Settings) -> CmaConfig {
     }
 }
 
-/// Writes `path` through a temporary file and a rename, so a reader (or a crash) never
-/// sees half a file.
+/// Writes `path` whole or not at all, replacing it (world's [`files::write_atomic`]).
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> anyhow::Result<()> {
-    let tmp = path.with_extension("tmp");
-    std::fs::write(&tmp, bytes).with_context(|| format!("writing {}", tmp.display()))?;
-    std::fs::rename(&tmp, path).with_context(|| format!("renaming to {}", path.display()))?;
-    Ok(())
+    files::write_atomic(path, bytes, files::Existing::Replace)
 }
