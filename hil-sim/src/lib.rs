@@ -16,6 +16,7 @@
 //! the trainer's own sample stream (`myogrip_world::emg_data`), and the firmware crate must
 //! not depend on the trainer (rapier, rayon) nor on SocketCAN; the board is ~150 lines of
 //! glue over the same `Controller`.
+#![forbid(unsafe_code)]
 pub mod board;
 pub mod buslog;
 pub mod controller;

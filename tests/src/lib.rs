@@ -8,6 +8,7 @@
 //! Both use [libtest-mimic](https://docs.rs/libtest-mimic) through [`run`]: the standard
 //! test output and arguments (a name filter, `--exact`, `--skip`, `--list`), one test at a
 //! time because they share `vcan0`.
+#![forbid(unsafe_code)]
 use std::process::ExitCode;
 
 pub use libtest_mimic::{Failed, Trial};

@@ -1,6 +1,7 @@
 //! `cargo xtask …`: myogrip's one entry point for set-up, cross builds and CI.
 //!
 //! Every command says what it runs before running it, and fails with the step that failed.
+#![forbid(unsafe_code)]
 mod ci;
 mod demo;
 mod fw;

@@ -10,6 +10,8 @@
 //! - `boards` (MCU builds only): the QEMU `mps2-an386` board used by the on-target tests
 //!   and the real STM32 board; their images are the firmware workspace's `images`.
 #![cfg_attr(not(test), no_std)]
+// Every unsafe block says why it is sound (`// SAFETY:`), checked by clippy.
+#![deny(clippy::undocumented_unsafe_blocks)]
 
 pub mod controller;
 pub mod kernels;

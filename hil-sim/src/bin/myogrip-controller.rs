@@ -1,5 +1,6 @@
 //! `myogrip-controller`: the firmware core as a host process on a CAN interface, fed with
 //! the trainer's EMG sample stream on a virtual clock. See docs/sil.md.
+#![forbid(unsafe_code)]
 use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::Duration;

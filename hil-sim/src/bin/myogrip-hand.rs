@@ -1,5 +1,6 @@
 //! `myogrip-hand`: the simulated hand (16 joint motors + 5 touch sensors) on a CAN
 //! interface, backed by the trainer's rapier hand. See docs/sil.md.
+#![forbid(unsafe_code)]
 use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::Duration;

@@ -2,6 +2,7 @@
 //! the libraries below it (`myogrip-train`, `myogrip-world`, `myogrip-can`). Nothing else
 //! depends on this crate; the only logic here that is not argument handling is
 //! [`vectors`], the test-vector writer, which only `myogrip vectors` uses.
+#![forbid(unsafe_code)]
 use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};

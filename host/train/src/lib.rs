@@ -4,6 +4,7 @@
 //!
 //! Within the crate: `cmaes` depends on nothing here; `evaluate` on nothing here; `run` on
 //! `cmaes`; `reproduce` on `run` and `evaluate`.
+#![forbid(unsafe_code)]
 pub mod cmaes;
 pub mod evaluate;
 pub mod reproduce;

@@ -9,6 +9,7 @@
 //! schedule, emg_data, agent and model_file on nothing in this crate above them; physics on
 //! world; episode on world, schedule, emg_data, agent, physics; bench on all but emg_data
 //! and agent.
+#![forbid(unsafe_code)]
 pub mod files;
 
 pub mod world;

@@ -6,6 +6,7 @@
 //! participant A, trained on dataset 1; how it was made: tests/data/README.md). A
 //! libtest-mimic harness ([`myogrip_tests::run`]): the standard test output, with one
 //! JSON line of numbers per measurement among it; exits non-zero on failure.
+#![forbid(unsafe_code)]
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, ExitCode, ExitStatus, Stdio};
 use std::sync::atomic::{AtomicBool, Ordering};

@@ -3,6 +3,7 @@
 //! Runs inside the vcan VM (`cargo xtask sil`), not on a host without CAN. A libtest-mimic
 //! harness ([`myogrip_tests::run`]): the standard test output and arguments; exits
 //! non-zero if anything failed.
+#![forbid(unsafe_code)]
 use std::process::ExitCode;
 use std::time::Duration;
 
