@@ -1,9 +1,11 @@
 //! What a task needs from a world (the rapier hand with its floor and object), and nothing
 //! more: joint targets and the base height in, sensors out, one control step at a time.
+use myogrip_shared::emg::schedule::DEFAULT_CONTROL_PERIOD_US;
 use myogrip_shared::joints::{JOINT_COUNT, TOUCH_COUNT};
 
-/// docs/method.md §6.1: one control step is 0.01 s (physics may sub-step inside it).
-pub const CONTROL_STEP_S: f32 = 0.01;
+/// docs/method.md §6.1: one control step, shared's control period in seconds (0.01 s;
+/// physics may sub-step inside it).
+pub const CONTROL_STEP_S: f32 = DEFAULT_CONTROL_PERIOD_US as f32 / 1e6;
 
 /// What the sensors read after a step (docs/method.md §4.1, §6.7).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -35,4 +37,16 @@ pub trait World {
 
     /// The sensors now, without stepping (the state before the first step).
     fn sensors(&self) -> Sensors;
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_control_step_is_the_f32_of_a_hundredth_of_a_second() {
+        // The physics (and its golden hash) was tuned with the literal 0.01: the derived
+        // constant must be the same f32, bit for bit.
+        assert_eq!(CONTROL_STEP_S.to_bits(), 0.01f32.to_bits());
+    }
 }

@@ -1,4 +1,5 @@
 //! One episode of a task, generic over the [`World`], and an individual's fitness.
+use myogrip_shared::emg::schedule::DEFAULT_CONTROL_PERIOD_US;
 use myogrip_shared::fixed::ACT_ONE;
 use myogrip_shared::joints::{JOINT_COUNT, TOUCH_COUNT};
 use myogrip_shared::limits::{MAX_TARGET_RATE_CDEG_PER_S, rate_limit, step_per_tick};
@@ -10,7 +11,7 @@ use crate::agent::QuantizedAgent;
 use crate::emg_data::EmgInputs;
 use crate::physics::HandWorld;
 use crate::schedule::{Env, base_height_m};
-use crate::world::{CONTROL_STEP_S, World};
+use crate::world::World;
 
 /// Why an episode could not run (a mismatch between its parts, never a physics outcome).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, thiserror::Error)]
@@ -125,8 +126,7 @@ pub fn run_episode<W: World + ?Sized>(
 /// The firmware's per-tick target step at the trainer's control period (10 ms,
 /// docs/method.md §6.1).
 pub fn target_step_limit() -> u16 {
-    let period_us = (f64::from(CONTROL_STEP_S) * 1e6).round() as u32;
-    step_per_tick(MAX_TARGET_RATE_CDEG_PER_S, period_us)
+    step_per_tick(MAX_TARGET_RATE_CDEG_PER_S, DEFAULT_CONTROL_PERIOD_US)
 }
 
 /// A world that can go back to the state it was built in (rapier's `HandWorld::reset`).
