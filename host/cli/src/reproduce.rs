@@ -1,7 +1,5 @@
 //! `myogrip reproduce`: the paper's results (see [`myogrip_train::reproduce`]).
 use std::path::PathBuf;
-use std::sync::Arc;
-use std::sync::atomic::{AtomicBool, Ordering};
 
 use clap::{Args, Subcommand};
 
@@ -60,19 +58,8 @@ pub fn run(cmd: &ReproduceCommand) -> anyhow::Result<()> {
 }
 
 fn run_table3(args: &Table3Args) -> anyhow::Result<()> {
-    let stop = Arc::new(AtomicBool::new(false));
-    {
-        let stop = stop.clone();
-        // As `myogrip train`: the first Ctrl-C ends the generation in progress, the second
-        // exits at once; either way the checkpoints let a rerun continue.
-        ctrlc::set_handler(move || {
-            if stop.swap(true, Ordering::SeqCst) {
-                eprintln!("\ninterrupted again: exiting without waiting");
-                std::process::exit(130);
-            }
-            eprintln!("\ninterrupted: stopping after this generation (Ctrl-C again to quit now)");
-        })?;
-    }
+    // As `myogrip train`; either way the checkpoints let a rerun continue.
+    let stop = crate::train::stop_on_ctrl_c()?;
     let words: Vec<String> = std::env::args().collect();
     let config = Config {
         scale: args.scale,

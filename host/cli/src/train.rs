@@ -191,20 +191,24 @@ pub fn parse_wiring(name: &str) -> Result<Wiring, String> {
     })
 }
 
-pub fn run(args: &TrainArgs) -> anyhow::Result<()> {
+/// The flag a training loop polls: the first Ctrl-C sets it (finish the generation in
+/// progress, its checkpoint, and stop); the second exits now, the previous generation's
+/// checkpoint intact (atomic writes). `myogrip train` and `myogrip reproduce` share it.
+pub(crate) fn stop_on_ctrl_c() -> anyhow::Result<Arc<AtomicBool>> {
     let stop = Arc::new(AtomicBool::new(false));
-    {
-        let stop = stop.clone();
-        // First Ctrl-C: finish the generation in progress (its checkpoint) and stop.
-        // Second: exit now; the previous generation's checkpoint is intact (atomic writes).
-        ctrlc::set_handler(move || {
-            if stop.swap(true, Ordering::SeqCst) {
-                eprintln!("\ninterrupted again: exiting without waiting");
-                std::process::exit(130);
-            }
-            eprintln!("\ninterrupted: stopping after this generation (Ctrl-C again to quit now)");
-        })?;
-    }
+    let flag = stop.clone();
+    ctrlc::set_handler(move || {
+        if flag.swap(true, Ordering::SeqCst) {
+            eprintln!("\ninterrupted again: exiting without waiting");
+            std::process::exit(130);
+        }
+        eprintln!("\ninterrupted: stopping after this generation (Ctrl-C again to quit now)");
+    })?;
+    Ok(stop)
+}
+
+pub fn run(args: &TrainArgs) -> anyhow::Result<()> {
+    let stop = stop_on_ctrl_c()?;
     let mut progress = Bar::new(args.quiet);
     let (dir, ending) = if let Some(dir) = &args.resume {
         let run = Run {
