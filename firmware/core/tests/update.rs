@@ -384,8 +384,11 @@ fn protocol_violations_are_aborted_with_their_reason() {
     );
     // A segment beyond the window.
     let begin = Message::TransferBegin(TransferBegin { size, crc32: crc });
+    // "Wait" (window 0) goes out before the erase, then the window once the slot is erased
+    // (blank here, so in the same poll).
     match step(&mut dev, begin).as_slice() {
-        [Message::TransferAck(a)] => {
+        [Message::TransferAck(wait), Message::TransferAck(a)] => {
+            assert_eq!((wait.status, wait.window), (AckStatus::Ready, 0));
             assert_eq!(
                 (a.status, a.window, a.next_seq, a.crc32),
                 (AckStatus::Ready, 16, 0, crc)

@@ -11,7 +11,8 @@ use myogrip_shared::protocol::{
 use crate::link::{CanLink, LinkError};
 
 /// Runs one transfer of `image` over `link`: frames out as the sender yields them,
-/// replies in, a resend after `ack_timeout` without a reply. `progress` sees every change.
+/// replies in, a resend after `ack_timeout` without a reply (plus the controller's longest
+/// flash stall after it said "wait"). `progress` sees every change.
 pub fn send<L: CanLink>(
     link: &mut L,
     image: &[u8],
@@ -31,8 +32,10 @@ pub fn send<L: CanLink>(
         if let Some(outcome) = sender.outcome() {
             return Ok(outcome);
         }
-        // Wait for a reply; other traffic (targets, heartbeats) does not count.
-        let deadline = Instant::now() + ack_timeout;
+        // Wait for a reply; other traffic (targets, heartbeats) does not count. After a
+        // "wait" the controller may be stalled erasing flash.
+        let stall = Duration::from_millis(u64::from(sender.stall_allowance_ms()));
+        let deadline = Instant::now() + ack_timeout + stall;
         let mut answered = false;
         while !answered {
             let left = deadline.saturating_duration_since(Instant::now());

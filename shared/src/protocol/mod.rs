@@ -112,8 +112,9 @@ pub use layout::{
 pub use message::Message;
 pub use sender::{SendOutcome, SendProgress, Sender, SenderError};
 pub use transfer::{
-    ACK_TIMEOUT_MS, BUSY_ACK_INTERVAL_MS, IDLE_TIMEOUT_MS, IMAGE_CRC, MAX_IMAGE_BYTES, MAX_RETRIES,
-    MAX_SEGMENTS, SEGMENT_BYTES, image_crc32, segment, segment_count,
+    ACK_TIMEOUT_MS, BUSY_ACK_INTERVAL_MS, IDLE_TIMEOUT_MS, IMAGE_CRC, LONGEST_FLASH_STALL_MS,
+    MAX_IMAGE_BYTES, MAX_RESENT_SEGMENTS, MAX_RETRIES, MAX_SEGMENTS, SEGMENT_BYTES,
+    TRANSFER_DEADLINE_MS, image_crc32, segment, segment_count,
 };
 pub use types::{
     AbortReason, AckStatus, ControllerHeartbeat, DETAIL_NONE, Fault, FaultReason, HandHeartbeat,

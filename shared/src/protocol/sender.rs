@@ -8,7 +8,9 @@
 //! `next_seq`, then waits. Every `Progress` ack moves the window to its `next_seq` (forward
 //! after a stored window, back to the first missing segment after a gap); a window of 0
 //! means "wait" (the controller is busy) and is not a timeout. When every segment is
-//! acknowledged it sends `End` and waits for `Complete`. A timeout resends what is
+//! acknowledged it sends `End` and waits for `Complete`. After a "wait" the controller may
+//! be stalled in flash work for up to [`LONGEST_FLASH_STALL_MS`]
+//! ([`Sender::stall_allowance_ms`]: add it to the ack timeout). A timeout resends what is
 //! unacknowledged (`Begin`, the window, or `End`); after [`MAX_RETRIES`] resends of the same
 //! thing it gives up with [`SendOutcome::TimedOut`] and yields one `Abort(Timeout)` frame.
 //!
@@ -18,7 +20,10 @@
 //! transfer's window still on the bus).
 
 use super::message::Message;
-use super::transfer::{MAX_IMAGE_BYTES, MAX_RETRIES, image_crc32, segment, segment_count};
+use super::transfer::{
+    LONGEST_FLASH_STALL_MS, MAX_IMAGE_BYTES, MAX_RETRIES, image_crc32, segment,
+    segment_count,
+};
 use super::types::{
     AbortReason, AckStatus, DETAIL_NONE, TransferAbort, TransferBegin, TransferEnd,
 };
@@ -101,6 +106,8 @@ pub struct Sender<'a> {
     window_end: u32,
     retries: u8,
     end_sent: bool,
+    /// The last ack said "wait" (window 0): the controller may be stalled in flash work.
+    told_to_wait: bool,
     outcome_after_abort: SendOutcome,
 }
 
@@ -127,8 +134,20 @@ impl<'a> Sender<'a> {
             window_end: 0,
             retries: 0,
             end_sent: false,
+            told_to_wait: false,
             outcome_after_abort: SendOutcome::Cancelled,
         })
+    }
+
+    /// What to wait for a reply beyond the ack timeout ([`ACK_TIMEOUT_MS`]) before
+    /// [`Sender::on_timeout`], ms: [`LONGEST_FLASH_STALL_MS`] after the controller said
+    /// "wait", else 0.
+    pub fn stall_allowance_ms(&self) -> u16 {
+        if self.told_to_wait {
+            LONGEST_FLASH_STALL_MS
+        } else {
+            0
+        }
     }
 
     /// The announced CRC-32C.
@@ -196,6 +215,7 @@ impl<'a> Sender<'a> {
                         return false;
                     }
                     self.retries = 0;
+                    self.told_to_wait = ack.window == 0;
                     let next = u32::from(ack.next_seq).min(self.segments);
                     self.acked = next;
                     self.next = next;

@@ -54,8 +54,22 @@ pub const ACK_TIMEOUT_MS: u16 = 500;
 pub const BUSY_ACK_INTERVAL_MS: u16 = ACK_TIMEOUT_MS / 2;
 /// Resends of one window (or of `Begin`/`End`) before the flasher aborts with `Timeout`.
 pub const MAX_RETRIES: u8 = 5;
-/// The controller aborts with `Timeout` after this long without a transfer frame.
+/// The controller aborts with `Timeout` (value: this limit) after this long without a
+/// transfer frame that moved the transfer on (a duplicate or a resent `End` does not).
 pub const IDLE_TIMEOUT_MS: u16 = 2_000;
+/// The longest a controller may be silent after it said "wait" (an ack with window 0),
+/// because one flash operation stalls its CPU: a 128 KiB sector erase of the STM32F446,
+/// datasheet maximum. The flasher waits this much longer than [`ACK_TIMEOUT_MS`] then.
+pub const LONGEST_FLASH_STALL_MS: u16 = 2_000;
+/// The controller aborts with `Timeout` (value: this limit) a transfer that has not
+/// completed this long after its `Begin`, however busy its sender: a largest image
+/// ([`MAX_IMAGE_BYTES`]) takes well under a second on an idle 1 Mbit/s bus, and an
+/// erase at most [`LONGEST_FLASH_STALL_MS`].
+pub const TRANSFER_DEADLINE_MS: u32 = 30_000;
+/// The controller aborts with `OutOfOrder` (value: the count) a transfer in which more
+/// segments than this arrived again or out of order (duplicates and gaps): a sender that
+/// resends each segment of a largest image once stays below it.
+pub const MAX_RESENT_SEGMENTS: u32 = 1_024;
 
 #[cfg(test)]
 mod tests {

@@ -1,14 +1,13 @@
 //! Boot and slot activation: the scan of both A/B slots at boot, loading a committed slot
-//! into the RAM buffer, activating a decoded and compatible model (from rest), reloading
-//! the active slot after a refused image overwrote the buffer, and the period-dependent
-//! limits of the schedule that runs. The transfer ([`super::transfer`]) writes slots and
-//! calls [`Controller::activate_buffer`] and [`Controller::reload_active`].
+//! into the RAM buffer, activating a decoded and compatible model (from rest), and the
+//! period-dependent limits of the schedule that runs. The transfer ([`super::transfer`])
+//! writes slots and calls [`Controller::activate_buffer`].
 
 use myogrip_shared::emg::schedule::DEFAULT_CONTROL_PERIOD_US;
 use myogrip_shared::emg::{FeatureExtractor, TickSchedule};
 use myogrip_shared::model::{Model, ModelError};
 use myogrip_shared::network::{NetState, PackedNet};
-use myogrip_shared::protocol::{DETAIL_NONE, FaultReason};
+use myogrip_shared::protocol::FaultReason;
 
 use super::emg_monitor::EmgMonitor;
 use super::slots::{self, SlotHeader};
@@ -174,28 +173,6 @@ where
         self.apply_timing(period);
         self.faults = self.faults.minus(FaultSet::EMG);
         Ok(())
-    }
-
-    /// After a refused image overwrote the buffer: loads the active slot again (from rest).
-    pub(super) fn reload_active(&mut self) {
-        let Some((slot, seq)) = self.active.as_ref().map(|a| (a.slot, a.seq)) else {
-            return;
-        };
-        self.active = None;
-        let status = match self.geometry {
-            Some(g) => match slots::read_header(&mut self.flash, &g, slot) {
-                Ok(h) if h.seq == seq => self.load(slot, &h),
-                Ok(_) => SlotStatus::Invalid(SlotError::BadHeader),
-                Err(e) => SlotStatus::Invalid(e),
-            },
-            None => SlotStatus::Invalid(SlotError::ReadFailed),
-        };
-        self.boot.set(slot, status);
-        if self.active.is_none() {
-            self.no_model = (FaultReason::NoModel, DETAIL_NONE);
-            self.schedule = idle_schedule(&self.config);
-            self.apply_timing(DEFAULT_CONTROL_PERIOD_US);
-        }
     }
 }
 

@@ -245,6 +245,7 @@ where
     /// The main-loop step: bus health, received frames, timers, faults, heartbeat,
     /// watchdog and the transmit queue. Call it at least once per control tick.
     pub fn poll(&mut self, now_us: u64) {
+        self.after_stall(now_us);
         self.check_bus_off();
         for _ in 0..RX_FRAMES_PER_POLL {
             match self.bus.receive() {
@@ -263,6 +264,10 @@ where
         self.heartbeat(now_us);
         self.feed_watchdog(now_us);
         self.flush();
+        // Flash work last, once this poll's frames (a "wait" among them) are out.
+        if self.transfer_work(now_us) {
+            self.flush();
+        }
     }
 
     /// One received frame (for boards that receive in an interrupt; `poll` calls it for

@@ -51,6 +51,22 @@ pub const HAND_HEARTBEAT_TIMEOUT_MS: u32 = myogrip_shared::protocol::HEARTBEAT_T
 /// alive. Three periods tolerate one late tick without feeding a stalled loop.
 pub const WATCHDOG_MAX_TICK_GAP_TICKS: u32 = 3;
 
+/// The STM32F446 board's independent watchdog (IWDG): its nominal timeout, 4 s. It is
+/// clocked by the LSI, 32 kHz nominal but 17–47 kHz over parts and temperature
+/// (datasheet), so the timeout is as short as [`IWDG_MIN_TIMEOUT_MS`].
+pub const IWDG_TIMEOUT_MS: u32 = 4_000;
+/// The IWDG's shortest real timeout: 4 s × 32/47 = 2.72 s.
+pub const IWDG_MIN_TIMEOUT_MS: u32 = IWDG_TIMEOUT_MS * 32_000 / 47_000;
+/// Work besides one flash stall between two feeds, at most (at boot: installing the
+/// default model is an erase plus ≈ 60 ms of programming).
+pub const WATCHDOG_MARGIN_MS: u32 = 500;
+/// The longest time between two feeds the firmware allows itself: one flash stall
+/// (the protocol's [`LONGEST_FLASH_STALL_MS`](myogrip_shared::protocol::LONGEST_FLASH_STALL_MS))
+/// plus the margin, below the IWDG's shortest timeout.
+pub const WATCHDOG_BUDGET_MS: u32 =
+    myogrip_shared::protocol::LONGEST_FLASH_STALL_MS as u32 + WATCHDOG_MARGIN_MS;
+const _: () = assert!(WATCHDOG_BUDGET_MS < IWDG_MIN_TIMEOUT_MS);
+
 /// The posture sent without a valid model (docs/method.md §6.6: all joints at 0° is the open flat
 /// hand), each joint's 0° clamped into its range.
 pub const OPEN_POSTURE_CDEG: [i16; JOINT_COUNT] = {

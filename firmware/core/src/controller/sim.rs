@@ -5,9 +5,12 @@
 //! - [`SimFlash`]: NOR flash in RAM that behaves like NOR (erase to `0xFF`, programming
 //!   only clears bits, a word programmed twice is counted as a violation) with a power cut
 //!   injected at the N-th write or erase, which is left torn (half applied, one byte only
-//!   partly programmed) after which the device is dead until [`SimFlash::reboot`].
+//!   partly programmed) after which the device is dead until [`SimFlash::reboot`]. With a
+//!   [`FlashTiming`] it also counts the time its operations stall the CPU, which a test
+//!   adds to its clock.
 //! - [`SimBus`]: a scripted CAN bus: frames pushed into `rx` are received, frames sent land
-//!   in `tx`; receive errors and bus-off can be injected.
+//!   in `tx`; receive errors and bus-off can be injected; [`SimBus::deliver`] models a
+//!   hardware receive FIFO of a given depth.
 //! - [`SimWatchdog`], [`SimClock`], [`ScriptedAdc`].
 //! - [`flasher`]: a model flasher with fault injection, for the transfer tests.
 
@@ -52,15 +55,55 @@ impl From<NorFlashErrorKind> for SimFlashError {
     }
 }
 
+/// How long flash operations stall the CPU (on a single-bank MCU nothing else runs).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct FlashTiming {
+    /// One erase unit (`ERASE_SIZE` bytes), µs.
+    pub erase_unit_us: u64,
+    /// One programmed byte, µs.
+    pub write_byte_us: u64,
+}
+
+impl FlashTiming {
+    /// Flash emulated in RAM (the QEMU board): no stall.
+    pub const INSTANT: FlashTiming = FlashTiming {
+        erase_unit_us: 0,
+        write_byte_us: 0,
+    };
+    /// STM32F446 at ×32 erase / ×8 program parallelism, datasheet maximum: a 128 KiB
+    /// sector erase 2 s, a byte 100 µs (the board's slot windows erase one sector each).
+    pub const STM32F446_MAX: FlashTiming = FlashTiming {
+        erase_unit_us: myogrip_shared::protocol::LONGEST_FLASH_STALL_MS as u64 * 1000,
+        write_byte_us: 100,
+    };
+    /// The same, datasheet typical: 1 s per sector, 16 µs per byte.
+    pub const STM32F446_TYPICAL: FlashTiming = FlashTiming {
+        erase_unit_us: 1_000_000,
+        write_byte_us: 16,
+    };
+}
+
 /// `CAP` bytes of NOR flash with write size `WRITE` and erase size `ERASE`.
 #[derive(Clone, Debug)]
 pub struct SimFlash<const CAP: usize, const WRITE: usize, const ERASE: usize> {
     data: [u8; CAP],
     ops: u32,
+    erases: u32,
     cut_at: Option<u32>,
     dead: bool,
     double_writes: u32,
     fail_writes: bool,
+    timing: FlashTiming,
+    stall: FlashStall,
+}
+
+/// CPU time flash operations took, µs: erases (flash unreadable, so no code or interrupt
+/// runs from it) and programming (per byte: interrupts run between bytes, the caller
+/// waits).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct FlashStall {
+    pub erase_us: u64,
+    pub write_us: u64,
 }
 
 impl<const CAP: usize, const WRITE: usize, const ERASE: usize> Default
@@ -77,11 +120,34 @@ impl<const CAP: usize, const WRITE: usize, const ERASE: usize> SimFlash<CAP, WRI
         SimFlash {
             data: [0xFF; CAP],
             ops: 0,
+            erases: 0,
             cut_at: None,
             dead: false,
             double_writes: 0,
             fail_writes: false,
+            timing: FlashTiming::INSTANT,
+            stall: FlashStall {
+                erase_us: 0,
+                write_us: 0,
+            },
         }
+    }
+
+    /// The same flash with the stall times of `timing`.
+    pub const fn with_timing(mut self, timing: FlashTiming) -> Self {
+        self.timing = timing;
+        self
+    }
+
+    /// CPU time the operations since the last call took (the caller's clock should
+    /// advance by it).
+    pub fn take_stall(&mut self) -> FlashStall {
+        core::mem::take(&mut self.stall)
+    }
+
+    /// Erase units erased so far (including a torn one).
+    pub fn erases(&self) -> u32 {
+        self.erases
     }
 
     /// The power fails during write-or-erase number `op` (0-based, counted from now on).
@@ -121,6 +187,7 @@ impl<const CAP: usize, const WRITE: usize, const ERASE: usize> SimFlash<CAP, WRI
     pub fn reboot(&self) -> Self {
         SimFlash {
             data: self.data,
+            timing: self.timing,
             ..Self::new()
         }
     }
@@ -178,6 +245,12 @@ impl<const CAP: usize, const WRITE: usize, const ERASE: usize> NorFlash
         }
         check_erase(self, from, to)?;
         let (from, to) = (from as usize, to as usize);
+        let units = (to - from).div_ceil(ERASE.max(1)) as u64;
+        self.erases = self.erases.saturating_add(units as u32);
+        self.stall.erase_us = self
+            .stall
+            .erase_us
+            .saturating_add(units * self.timing.erase_unit_us);
         let torn = self.cut_now();
         // A torn erase reaches only the first half of the range.
         let end = if torn { from + (to - from) / 2 } else { to };
@@ -197,6 +270,10 @@ impl<const CAP: usize, const WRITE: usize, const ERASE: usize> NorFlash
         }
         check_write(self, offset, bytes.len())?;
         let start = offset as usize;
+        self.stall.write_us = self
+            .stall
+            .write_us
+            .saturating_add(bytes.len() as u64 * self.timing.write_byte_us);
         let torn = self.cut_now();
         let Some(cells) = self.data.get_mut(start..start + bytes.len()) else {
             return Err(SimFlashError::OutOfBounds);
@@ -239,6 +316,8 @@ pub struct SimBus {
     pub bus_off: bool,
     /// Recoveries started by the controller.
     pub recoveries: u32,
+    /// Frames [`SimBus::deliver`] overwrote in a full receive FIFO.
+    pub rx_overwritten: u32,
 }
 
 impl SimBus {
@@ -253,6 +332,18 @@ impl SimBus {
 
     /// Queues a raw frame for the controller; false if the queue is full.
     pub fn push_frame(&mut self, frame: RawFrame) -> bool {
+        self.rx.push_back(frame).is_ok()
+    }
+
+    /// A frame arriving at a hardware receive FIFO of `depth` frames that the controller
+    /// reads only when it polls: when full, the newest frame overwrites the last one
+    /// (bxCAN with `RFLM = 0`, its reset value) and the loss is counted. False if `rx`
+    /// itself is full.
+    pub fn deliver(&mut self, frame: RawFrame, depth: usize) -> bool {
+        if self.rx.len() >= depth.max(1) {
+            self.rx_overwritten = self.rx_overwritten.saturating_add(1);
+            let _ = self.rx.pop_back();
+        }
         self.rx.push_back(frame).is_ok()
     }
 

@@ -4,9 +4,9 @@
 
 use myogrip_shared::model::{Header, Model, ModelError};
 use myogrip_shared::protocol::{
-    ACK_TIMEOUT_MS, AbortReason, AckStatus, DETAIL_NONE, IDLE_TIMEOUT_MS, Message, ModelSlot,
-    SEGMENT_BYTES, TransferAbort, TransferAck, TransferBegin, TransferData, TransferEnd,
-    image_crc32, segment_count,
+    ACK_TIMEOUT_MS, AbortReason, AckStatus, BUSY_ACK_INTERVAL_MS, DETAIL_NONE, IDLE_TIMEOUT_MS,
+    MAX_RESENT_SEGMENTS, Message, ModelSlot, SEGMENT_BYTES, TRANSFER_DEADLINE_MS, TransferAbort,
+    TransferAck, TransferBegin, TransferData, TransferEnd, image_crc32, segment_count,
 };
 
 use super::slots::{self, BLOCK_BYTES, COMMIT_OFFSET, HEADER_OFFSET, IMAGE_OFFSET, SlotHeader};
@@ -33,6 +33,9 @@ pub(super) struct Transfer {
     /// `NotInTransfer` is not repeated within an ack timeout of the last abort, so the
     /// in-flight rest of a window after an abort does not flood the bus.
     last_abort_us: Option<u64>,
+    /// The last poll erased flash: the CPU may have stalled, so the timers that measure
+    /// silence restart at the next poll instead of counting the stall as silence.
+    stalled: bool,
 }
 
 enum State {
@@ -49,6 +52,10 @@ enum State {
 
 struct Receiving {
     slot: SlotId,
+    /// The slot is erased up to (excluding) this flash offset, one unit per poll;
+    /// segments are taken once it reaches `erase_end`.
+    erase_at: u32,
+    erase_end: u32,
     size: u32,
     crc: u32,
     segments: u32,
@@ -62,13 +69,19 @@ struct Receiving {
     stage_len: usize,
     /// Image bytes already written to flash (a multiple of the stage).
     written: u32,
+    /// When the transfer last moved on (the idle timeout) and when it began (its deadline).
     last_us: u64,
+    began_us: u64,
+    last_busy_ack_us: u64,
+    /// Segments that arrived again or early (duplicates, gaps).
+    resent: u32,
 }
 
 impl Transfer {
     pub(super) const IDLE: Transfer = Transfer {
         state: State::Idle,
         last_abort_us: None,
+        stalled: false,
     };
 
     pub(super) fn receiving(&self) -> bool {
@@ -86,6 +99,25 @@ enum DataOutcome {
 }
 
 impl Receiving {
+    fn erasing(&self) -> bool {
+        self.erase_at < self.erase_end
+    }
+
+    /// The answer to `Begin`: "wait" (window 0) while the slot is being erased.
+    fn ready(&self) -> TransferAck {
+        let window = if self.erasing() {
+            0
+        } else {
+            self.progress().window
+        };
+        TransferAck {
+            status: AckStatus::Ready,
+            window,
+            next_seq: 0,
+            crc32: self.crc,
+        }
+    }
+
     fn progress(&self) -> TransferAck {
         let window = self.window_end.saturating_sub(self.next_seq);
         TransferAck {
@@ -107,6 +139,9 @@ impl Receiving {
         let seq = u32::from(d.seq);
         if seq >= self.segments {
             return DataOutcome::Refuse((AbortReason::OutOfOrder, DETAIL_NONE, seq));
+        }
+        if self.erasing() {
+            return DataOutcome::Gap(Some(self.ready()));
         }
         if seq < self.next_seq {
             return DataOutcome::Duplicate;
@@ -193,14 +228,41 @@ fn check_header(head: &[u8], size: u32) -> Result<(), ModelError> {
 /// Erases `from..to` one erase unit at a time (each a separate flash operation, as on
 /// the hardware); returns the slot-relative offset of a unit that failed.
 fn erase_units<F: ModelFlash>(flash: &mut F, from: u32, to: u32) -> Result<(), u32> {
-    let unit = u32::try_from(F::ERASE_SIZE).unwrap_or(u32::MAX).max(1);
     let mut at = from;
     while at < to {
-        let end = at.saturating_add(unit).min(to);
-        flash.erase(at, end).map_err(|_| at - from)?;
+        let end = next_unit_end(at, to, F::ERASE_SIZE);
+        erase_unit(flash, at, end).map_err(|()| at - from)?;
         at = end;
     }
     Ok(())
+}
+
+fn next_unit_end(at: u32, to: u32, unit: usize) -> u32 {
+    let unit = u32::try_from(unit).unwrap_or(u32::MAX).max(1);
+    at.saturating_add(unit).min(to)
+}
+
+/// Erases one unit unless it reads blank already (a repeated or restarted `Begin` on a
+/// slot that nothing was written to costs a read, not a sector erase); true if it erased.
+fn erase_unit<F: ModelFlash>(flash: &mut F, from: u32, to: u32) -> Result<bool, ()> {
+    let mut chunk = [0u8; 32];
+    let mut at = from;
+    let mut blank = true;
+    while blank && at < to {
+        let n = (to - at).min(chunk.len() as u32) as usize;
+        let len = n.div_ceil(F::READ_SIZE) * F::READ_SIZE;
+        let bytes = chunk.get_mut(..len.min(32)).ok_or(())?;
+        if flash.read(at, bytes).is_err() {
+            blank = false;
+        }
+        blank &= bytes.iter().take(n).all(|&b| b == 0xFF);
+        at += n as u32;
+    }
+    if blank {
+        return Ok(false);
+    }
+    flash.erase(from, to).map_err(|_| ())?;
+    Ok(true)
 }
 
 fn seq_u16(seq: u32) -> u16 {
@@ -261,6 +323,16 @@ where
     }
 
     pub(super) fn on_transfer_begin(&mut self, b: TransferBegin, now_us: u64) {
+        // The same Begin again before any segment was stored (its ack was lost or is still
+        // on its way): the same answer, no second erase.
+        if let State::Receiving(r) = &self.transfer.state
+            && r.size == b.size
+            && r.crc == b.crc32
+            && r.next_seq == 0
+        {
+            let ack = r.ready();
+            return self.send_ack(ack);
+        }
         let max = self.max_image_len();
         if b.size == 0 {
             return self.refuse((AbortReason::EmptyImage, DETAIL_NONE, 0), now_us);
@@ -277,12 +349,12 @@ where
         // The slot is about to change: whatever boot found in it is gone.
         self.boot
             .set(slot, SlotStatus::Invalid(slots::SlotError::Uncommitted));
-        if let Err(at) = erase_units(&mut self.flash, base, end) {
-            return self.refuse((AbortReason::FlashWriteFailed, DETAIL_NONE, at), now_us);
-        }
         let segments = segment_count(b.size);
+        // Erased later, one unit per poll (`transfer_work`), after this "wait" has gone out.
         let mut rx = Receiving {
             slot,
+            erase_at: base,
+            erase_end: end,
             size: b.size,
             crc: b.crc32,
             segments,
@@ -294,14 +366,66 @@ where
             stage_len: 0,
             written: 0,
             last_us: now_us,
+            began_us: now_us,
+            last_busy_ack_us: now_us,
+            resent: 0,
         };
         rx.grant();
-        let ack = TransferAck {
-            status: AckStatus::Ready,
-            ..rx.progress()
-        };
+        let ack = rx.ready();
         self.transfer.state = State::Receiving(rx);
         self.send_ack(ack);
+    }
+
+    /// The transfer's flash work of one poll, after the poll's frames went out: at most
+    /// one erase unit (on the STM32F446 one sector, up to
+    /// [`LONGEST_FLASH_STALL_MS`](myogrip_shared::protocol::LONGEST_FLASH_STALL_MS) with
+    /// the CPU stalled); then `Ready` with the window, or the "wait" again every
+    /// [`BUSY_ACK_INTERVAL_MS`]. Returns whether it queued a frame.
+    pub(super) fn transfer_work(&mut self, now_us: u64) -> bool {
+        let State::Receiving(r) = &mut self.transfer.state else {
+            return false;
+        };
+        if !r.erasing() {
+            return false;
+        }
+        let base = self.geometry.map_or(0, |g| g.base(r.slot));
+        // Blank units cost a read each; the first unit that needs erasing ends the poll.
+        while r.erasing() && !self.transfer.stalled {
+            let at = r.erase_at;
+            let end = next_unit_end(at, r.erase_end, F::ERASE_SIZE);
+            match erase_unit(&mut self.flash, at, end) {
+                Ok(erased) => self.transfer.stalled = erased,
+                Err(()) => {
+                    let refusal = (AbortReason::FlashWriteFailed, DETAIL_NONE, at - base);
+                    self.refuse(refusal, now_us);
+                    return true;
+                }
+            }
+            r.erase_at = end;
+        }
+        let busy = u64::from(BUSY_ACK_INTERVAL_MS) * 1000;
+        if r.erasing() && now_us.saturating_sub(r.last_busy_ack_us) < busy {
+            return false;
+        }
+        r.last_busy_ack_us = now_us;
+        r.last_us = now_us;
+        let ack = r.ready();
+        self.send_ack(ack);
+        true
+    }
+
+    /// At the start of a poll after flash work: the timers that measure silence (the
+    /// transfer's, the hand's) start again now, since the stall was ours, not theirs.
+    pub(super) fn after_stall(&mut self, now_us: u64) {
+        if !core::mem::take(&mut self.transfer.stalled) {
+            return;
+        }
+        if let State::Receiving(r) = &mut self.transfer.state {
+            r.last_us = now_us;
+        }
+        self.last_touch_us = now_us;
+        self.last_heartbeat_us = now_us;
+        self.last_joint_state_us = [now_us; myogrip_shared::protocol::JOINT_GROUPS];
     }
 
     pub(super) fn on_transfer_data(&mut self, d: TransferData, now_us: u64) {
@@ -309,13 +433,16 @@ where
             (State::Receiving(r), Some(g)) => g.base(r.slot),
             _ => return self.not_in_transfer(now_us),
         };
-        let outcome = match &mut self.transfer.state {
-            State::Receiving(r) => {
-                r.last_us = now_us;
-                r.data(&d, &mut self.flash, base)
-            }
-            _ => DataOutcome::Stored,
+        let State::Receiving(r) = &mut self.transfer.state else {
+            return;
         };
+        let outcome = r.data(&d, &mut self.flash, base);
+        match outcome {
+            DataOutcome::Stored | DataOutcome::Ack(_) => r.last_us = now_us,
+            DataOutcome::Duplicate | DataOutcome::Gap(_) => r.resent = r.resent.saturating_add(1),
+            DataOutcome::Refuse(_) => {}
+        }
+        let resent = r.resent;
         let c = &mut self.counters;
         match outcome {
             DataOutcome::Stored => {}
@@ -327,7 +454,10 @@ where
                 }
             }
             DataOutcome::Ack(ack) => self.send_ack(ack),
-            DataOutcome::Refuse(refusal) => self.refuse(refusal, now_us),
+            DataOutcome::Refuse(refusal) => return self.refuse(refusal, now_us),
+        }
+        if resent > MAX_RESENT_SEGMENTS {
+            self.refuse((AbortReason::OutOfOrder, DETAIL_NONE, resent), now_us);
         }
     }
 
@@ -348,7 +478,10 @@ where
                 return self.send_ack(ack);
             }
             State::Receiving(r) => {
-                r.last_us = now_us;
+                if r.erasing() {
+                    let ack = r.ready();
+                    return self.send_ack(ack);
+                }
                 if e.size != r.size || e.crc32 != r.crc {
                     let refusal = (AbortReason::EndMismatch, DETAIL_NONE, 0);
                     return self.refuse(refusal, now_us);
@@ -396,13 +529,21 @@ where
         self.transfer.state = State::Idle;
     }
 
+    /// The idle timeout and the deadline: each an abort with `Timeout` naming its limit.
     pub(super) fn transfer_timeout(&mut self, now_us: u64) {
+        let State::Receiving(r) = &self.transfer.state else {
+            return;
+        };
         let idle = u64::from(IDLE_TIMEOUT_MS) * 1000;
-        if let State::Receiving(r) = &self.transfer.state
-            && now_us.saturating_sub(r.last_us) > idle
-        {
-            self.refuse((AbortReason::Timeout, DETAIL_NONE, 0), now_us);
-        }
+        let deadline = u64::from(TRANSFER_DEADLINE_MS) * 1000;
+        let limit_ms = if now_us.saturating_sub(r.began_us) > deadline {
+            TRANSFER_DEADLINE_MS
+        } else if now_us.saturating_sub(r.last_us) > idle {
+            u32::from(IDLE_TIMEOUT_MS)
+        } else {
+            return;
+        };
+        self.refuse((AbortReason::Timeout, DETAIL_NONE, limit_ms), now_us);
     }
 
     pub(super) fn install(&mut self, image: &[u8]) -> Result<ModelSlot, TransferAbort> {
@@ -454,21 +595,9 @@ where
 
     /// Reads the written image back into the model buffer, checks CRC (against `announced`
     /// if given), decoder and compatibility, writes header then commit mark, and activates
-    /// it. On a refusal after the buffer was overwritten, the running model is reloaded.
+    /// it. A refusal changes nothing that runs: the running model works from its packed
+    /// weights and state, never from the buffer, and activation writes those last.
     fn verify_and_commit(
-        &mut self,
-        slot: SlotId,
-        size: u32,
-        announced: Option<u32>,
-    ) -> Result<u32, Refusal> {
-        let result = self.verify_and_commit_inner(slot, size, announced);
-        if result.is_err() {
-            self.reload_active();
-        }
-        result
-    }
-
-    fn verify_and_commit_inner(
         &mut self,
         slot: SlotId,
         size: u32,

@@ -29,9 +29,9 @@
 //! whole MCU, interrupts included, waits. Datasheet maximum for a 128 KiB sector at ×32
 //! parallelism (which needs VDD ≥ 2.7 V, as on a Nucleo at 3.3 V): 2 s, typically 1 s
 //! ([`LONGEST_STALL_MS`]). EMG samples and CAN frames of that time are lost (the ring and
-//! the 3-frame FIFO overflow), and the heartbeat pauses; the controller erases only when a
-//! transfer begins, while it holds the hand (`Updating`). The watchdog's timeout is set
-//! above the stall. Programming stalls only per byte (×8, ≈ 16 µs each).
+//! the 3-frame FIFO overflow), and the heartbeat pauses; the controller erases at most
+//! one sector per poll, after it told the flasher to wait, and only when a transfer
+//! begins on a slot that is not blank. The watchdog's timeout is set above the stall. Programming stalls only per byte (×8, ≈ 16 µs each).
 use embedded_storage::nor_flash::{
     ErrorType, NorFlash, NorFlashError, NorFlashErrorKind, ReadNorFlash, check_erase, check_read,
     check_write,
@@ -43,8 +43,9 @@ use crate::controller::slots::IMAGE_OFFSET;
 
 /// Bytes of each slot window the controller sees.
 pub const SLOT_BYTES: u32 = 16 * 1024;
-/// Longest CPU stall of an erase (a 128 KiB sector, datasheet maximum at ×32).
-pub const LONGEST_STALL_MS: u32 = 2_000;
+/// Longest CPU stall of an erase (a 128 KiB sector, datasheet maximum at ×32): the
+/// protocol's worst case, which flashers wait for.
+pub const LONGEST_STALL_MS: u32 = myogrip_shared::protocol::LONGEST_FLASH_STALL_MS as u32;
 /// First byte after the firmware image region of `memory/stm32.x`.
 pub const FIRMWARE_END: u32 = 0x0804_0000;
 

@@ -2,22 +2,14 @@
 //! unless fed within [`TIMEOUT_MS`].
 use stm32f4xx_hal::{pac, prelude::*, watchdog::IndependentWatchdog};
 
-use super::flash::LONGEST_STALL_MS;
 use crate::controller::ports::Watchdog;
+use crate::controller::safety::IWDG_TIMEOUT_MS;
 
-/// Nominal timeout. The LSI is 32 kHz nominal but 17–47 kHz over parts and temperature
-/// (datasheet), so the real timeout is as short as 32/47 of this: 4 s × 32/47 = 2.72 s.
-/// That must outlast the longest time nobody can feed it: a flash sector erase, which
-/// stalls the CPU ([`LONGEST_STALL_MS`]), plus [`MARGIN_MS`] of other work in the same
-/// gap (at boot: installing the default model is an erase plus ≈ 60 ms of programming).
-/// The hand itself does not depend on this timeout: the joint motors stop on their own
-/// when the controller's heartbeat stops.
-pub const TIMEOUT_MS: u32 = 4_000;
-/// Work besides the erase between two feeds, at most.
-pub const MARGIN_MS: u32 = 500;
-const LSI_MAX_HZ: u32 = 47_000;
-const LSI_NOMINAL_HZ: u32 = 32_000;
-const _: () = assert!(TIMEOUT_MS * LSI_NOMINAL_HZ / LSI_MAX_HZ > LONGEST_STALL_MS + MARGIN_MS);
+/// Nominal timeout ([`IWDG_TIMEOUT_MS`]; its shortest real value and the budget it must
+/// outlast — one flash erase plus a margin — are checked in `controller::safety`). The
+/// hand itself does not depend on this timeout: the joint motors stop on their own when
+/// the controller's heartbeat stops.
+pub const TIMEOUT_MS: u32 = IWDG_TIMEOUT_MS;
 
 pub struct Iwdg(IndependentWatchdog);
 
