@@ -90,16 +90,20 @@ where
         let mut headers: [Option<SlotHeader>; 2] = [None, None];
         for (i, slot) in SlotId::BOTH.into_iter().enumerate() {
             match slots::read_header(&mut self.flash, &geometry, slot) {
-                Ok(h) => {
-                    self.max_seq = self.max_seq.max(h.seq);
-                    headers[i] = Some(h);
-                }
+                Ok(h) => headers[i] = Some(h),
                 Err(e) => self.boot.set(slot, SlotStatus::Invalid(e)),
             }
         }
-        let seq = |i: usize| headers[i].map(|h| h.seq);
-        // Newest first; a tie (never written by this code) prefers A.
-        let order = if seq(1) > seq(0) { [1, 0] } else { [0, 1] };
+        // Newest first (serial-number order, so a sequence that wrapped is still newer); a
+        // tie (never written by this code) prefers A.
+        let order = match (headers[0], headers[1]) {
+            (Some(a), Some(b)) if slots::seq_newer(b.seq, a.seq) => [1, 0],
+            (None, Some(_)) => [1, 0],
+            _ => [0, 1],
+        };
+        if let Some(newest) = headers[order[0]] {
+            self.max_seq = newest.seq;
+        }
         for i in order {
             let (Some(header), Some(slot)) = (headers[i], SlotId::BOTH.get(i).copied()) else {
                 continue;

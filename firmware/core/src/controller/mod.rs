@@ -157,7 +157,8 @@ pub struct Controller<B: CanBus, F, W> {
     packed: PackedWeights,
     active: Option<Active>,
     boot: BootReport,
-    /// Highest slot sequence seen on flash (a new image gets one more).
+    /// The newest slot sequence on flash (a new image gets one more, wrapping:
+    /// [`slots::seq_newer`]).
     max_seq: u32,
     /// The fault frame sent while there is no model: reason and detail.
     no_model: (FaultReason, u8),

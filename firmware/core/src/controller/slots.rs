@@ -8,7 +8,7 @@
 //! | bytes       | content                                                       |
 //! | ----------- | ------------------------------------------------------------- |
 //! | `[0..4]`    | magic `b"MGS1"` (slot format 1)                               |
-//! | `[4..8]`    | sequence number `u32` LE: +1 per update, the highest valid wins |
+//! | `[4..8]`    | sequence number `u32` LE: +1 per update (wrapping), the newest valid wins ([`seq_newer`]) |
 //! | `[8..12]`   | image length `u32` LE                                         |
 //! | `[12..16]`  | image CRC-32C (`protocol::IMAGE_CRC`) `u32` LE                |
 //! | `[16..20]`  | CRC-32C of bytes `[0..16]`                                    |
@@ -24,7 +24,7 @@
 //! it leaves some bytes `0xFF`; the mark has none), so the slot is not valid and the other
 //! slot, never touched, still is. A slot is valid only with magic, header CRC, commit
 //! mark, image CRC, a model that decodes and a device that can run it; the valid slot with
-//! the highest sequence number is the active one at boot.
+//! the newest sequence number ([`seq_newer`]) is the active one at boot.
 //!
 //! Requirements on the flash (checked at compile time): `WRITE_SIZE` and `READ_SIZE`
 //! divide 32 (the block size above).
@@ -191,6 +191,13 @@ pub const fn check_flash<F: ModelFlash>() {
         F::READ_SIZE >= 1 && BLOCK_BYTES.is_multiple_of(F::READ_SIZE),
         "flash read size must divide 32"
     );
+}
+
+/// Whether slot sequence `a` is newer than `b`, in serial-number arithmetic (RFC 1982):
+/// the sequence wraps from `u32::MAX` to 0 and stays ordered, since the two slots'
+/// sequences differ by one when this code wrote both.
+pub const fn seq_newer(a: u32, b: u32) -> bool {
+    (a.wrapping_sub(b) as i32) > 0
 }
 
 /// Reads and checks a slot's header and commit mark.

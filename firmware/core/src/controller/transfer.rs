@@ -620,7 +620,7 @@ where
         let model = Model::decode(image).map_err(|e| (AbortReason::ModelInvalid, e.code(), 0))?;
         compat::check(&model, &self.config)
             .map_err(|i| (AbortReason::Incompatible, i.code(), 0))?;
-        let seq = self.max_seq.saturating_add(1);
+        let seq = self.max_seq.wrapping_add(1);
         let header = SlotHeader {
             seq,
             len: size,

@@ -293,3 +293,20 @@ pub fn raw(id: u16, data: &[u8]) -> RawFrame {
 pub fn remote(id: u16, dlc: usize) -> RawFrame {
     RawFrame::new_remote(embedded_can::StandardId::new(id).unwrap(), dlc).unwrap()
 }
+
+/// Writes a committed slot in the documented format (slots.rs) by hand: header at 0,
+/// commit mark at 32, image at 64.
+pub fn write_slot_raw(flash: &mut Flash, slot_base: usize, seq: u32, image: &[u8]) {
+    use myogrip_shared::protocol::image_crc32;
+    let cells = flash.contents_mut();
+    let mut header = [0xFFu8; 32];
+    header[0..4].copy_from_slice(b"MGS1");
+    header[4..8].copy_from_slice(&seq.to_le_bytes());
+    header[8..12].copy_from_slice(&(image.len() as u32).to_le_bytes());
+    header[12..16].copy_from_slice(&image_crc32(image).to_le_bytes());
+    let crc = image_crc32(&header[0..16]);
+    header[16..20].copy_from_slice(&crc.to_le_bytes());
+    cells[slot_base..slot_base + 32].copy_from_slice(&header);
+    cells[slot_base + 32..slot_base + 36].copy_from_slice(b"COMT");
+    cells[slot_base + 64..slot_base + 64 + image.len()].copy_from_slice(image);
+}
