@@ -33,7 +33,7 @@ fn abort(outcome: Outcome) -> TransferAbort {
 }
 
 #[test]
-fn a_transfer_activates_the_new_model_at_once_and_after_reboot() {
+fn a_transfer_activates_the_new_model_at_a_safe_moment_and_after_reboot() {
     let old = vector_model();
     let new = make_model(1, |_| {});
     let mut dev = device_with(&old, None);
@@ -45,6 +45,12 @@ fn a_transfer_activates_the_new_model_at_once_and_after_reboot() {
             crc: image_crc32(&new)
         }
     );
+    // Stored and committed; the old model runs until the hand is quiet.
+    assert_eq!(dev.active_slot(), ModelSlot::A);
+    assert_eq!(dev.pending_slot(), ModelSlot::B);
+    assert_eq!(dev.boot_report().b, SlotStatus::Pending { seq: 2 });
+    run_idle(&mut dev, now);
+    assert_eq!(dev.pending_slot(), ModelSlot::None);
     assert_eq!(dev.active_slot(), ModelSlot::B);
     assert_eq!(dev.active_model_crc(), image_crc32(&new));
     assert_eq!(dev.boot_report().a, SlotStatus::Standby { seq: 1 });
@@ -62,7 +68,8 @@ fn the_heartbeat_confirms_the_update() {
     let mut dev = device_with(&vector_model(), None);
     let mut now = 0;
     Flasher::new(&new).run(&mut dev, &mut now, |_, _| Seg::Send);
-    now += 200_000;
+    now = run_idle(&mut dev, now) + 200_000;
+    sent(&mut dev);
     dev.poll(now);
     let hb = sent(&mut dev)
         .into_iter()
@@ -222,6 +229,7 @@ fn lost_duplicated_and_reordered_segments_are_recovered() {
             },
             "{name}"
         );
+        run_idle(&mut dev, now);
         assert_eq!(dev.active_model_crc(), image_crc32(&new), "{name}");
         let c = dev.counters();
         match name {
@@ -463,11 +471,12 @@ fn protocol_violations_are_aborted_with_their_reason() {
         [Message::TransferAck(a)] => assert_eq!((a.status, a.crc32), (AckStatus::Complete, crc)),
         other => panic!("{other:?}"),
     }
+    run_idle(&mut dev, now.get());
     assert_eq!(dev.active_model_crc(), crc);
 }
 
 #[test]
-fn targets_are_held_during_a_transfer() {
+fn the_running_model_controls_the_hand_during_a_transfer() {
     let old = vector_model();
     let new = make_model(15, |_| {});
     let mut dev = device_with(&old, None);
@@ -482,12 +491,16 @@ fn targets_are_held_during_a_transfer() {
             crc32: image_crc32(&new),
         }),
     );
-    let held = *dev.targets();
+    let before = *dev.targets();
+    let ticks = dev.counters().ticks;
     let log = run(&mut dev, &mut hand, 2_669, 1_334, &mut emg);
     assert_eq!(dev.state(), NodeState::Updating);
     assert!(
         log.iter()
             .any(|(_, m)| matches!(m, Message::TransferAck(_)))
     );
-    assert_eq!(*dev.targets(), held);
+    // Half a second of ticks, each stepping the network: not a hold.
+    assert!(dev.counters().ticks - ticks >= 45);
+    assert_ne!(*dev.targets(), before);
+    assert_eq!(dev.active_model_crc(), image_crc32(&old));
 }

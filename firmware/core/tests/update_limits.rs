@@ -215,6 +215,7 @@ fn the_slot_sequence_wraps_and_the_newer_slot_still_wins() {
         Flasher::new(&new).run(&mut dev, &mut now, |_, _| Seg::Send),
         Outcome::Complete { .. }
     ));
+    run_idle(&mut dev, now);
     assert_eq!(dev.active_seq(), 0);
     let (_, flash, _) = dev.into_parts();
     let dev = boot(flash.reboot(), 0);
@@ -224,4 +225,61 @@ fn the_slot_sequence_wraps_and_the_newer_slot_still_wins() {
         dev.boot_report().slot(myogrip_firmware::controller::SlotId::A),
         SlotStatus::Standby { seq: u32::MAX }
     );
+}
+
+#[test]
+fn an_update_stored_during_a_grasp_waits_until_the_hand_has_let_go() {
+    let old = vector_model();
+    let new = make_model(45, |_| {});
+    let mut dev = device(&old);
+    let mut hand = Hand::default();
+    hand.touch_mask = 0b00011; // thumb and index on an object
+    let mut emg = noise(5, 700);
+    let n0 = 2_668;
+    run(&mut dev, &mut hand, 1, n0, &mut emg);
+    assert_eq!(dev.state(), NodeState::Operational);
+    // The whole transfer while the hand holds the object.
+    let mut now = sample_time_us(n0);
+    assert!(matches!(
+        Flasher::new(&new).run(&mut dev, &mut now, |_, _| Seg::Send),
+        Outcome::Complete { .. }
+    ));
+    let mut n = n0 + 1;
+    while sample_time_us(n) <= now {
+        n += 1;
+    }
+    // Three more seconds of holding: the old model runs, the update waits and says so.
+    let log = run(&mut dev, &mut hand, n, 3 * 2_668, &mut emg);
+    n += 3 * 2_668;
+    assert_eq!(dev.active_model_crc(), image_crc32(&old));
+    assert_eq!(dev.pending_slot(), ModelSlot::B);
+    assert_eq!(dev.state(), NodeState::Updating);
+    let pending: Vec<_> = log
+        .iter()
+        .filter_map(|(t, m)| match m {
+            Message::ControllerFault(f) if f.reason == myogrip_shared::protocol::FaultReason::UpdatePending => {
+                Some((*t, f.detail))
+            }
+            _ => None,
+        })
+        .collect();
+    assert!((3..=4).contains(&pending.len()), "{pending:?}");
+    assert!(pending.iter().all(|&(_, slot)| slot == ModelSlot::B.to_u8()));
+    // The hand lets go: one quiet second later the new model runs.
+    hand.touch_mask = 0;
+    let released = sample_time_us(n);
+    let log = run(&mut dev, &mut hand, n, 2 * 2_668, &mut emg);
+    assert_eq!(dev.active_model_crc(), image_crc32(&new));
+    assert_eq!(dev.pending_slot(), ModelSlot::None);
+    assert_eq!(dev.state(), NodeState::Operational);
+    let switched = log
+        .iter()
+        .find_map(|(t, m)| match m {
+            Message::ControllerHeartbeat(h) if h.model_crc32 == image_crc32(&new) => Some(*t),
+            _ => None,
+        })
+        .expect("a heartbeat naming the new model");
+    let after_ms = (switched - released) / 1000;
+    let quiet = u64::from(myogrip_firmware::controller::safety::SWITCH_QUIET_MS);
+    assert!((quiet..=quiet + 150).contains(&after_ms), "{after_ms} ms");
 }

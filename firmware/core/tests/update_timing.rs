@@ -8,7 +8,7 @@ mod support;
 
 use std::collections::VecDeque;
 
-use myogrip_firmware::controller::safety::WATCHDOG_BUDGET_MS;
+use myogrip_firmware::controller::safety::{SWITCH_QUIET_MS, WATCHDOG_BUDGET_MS};
 use myogrip_firmware::controller::sim::{FlashTiming, SimBus, SimFlash, SimWatchdog};
 use myogrip_firmware::controller::{Controller, ModelFlash};
 use myogrip_shared::protocol::{
@@ -16,7 +16,7 @@ use myogrip_shared::protocol::{
     PROTOCOL_VERSION, RawFrame, SendOutcome, Sender, Touch, TouchMask, decode, encode_raw,
     image_crc32,
 };
-use support::{config, make_model, sample_time_us};
+use support::{config, make_model, noise, sample_time_us};
 
 /// Two 16 KiB slot windows, byte writes, one erase unit per window (each erases its own
 /// 128 KiB sector on the board: boards/stm32/flash.rs).
@@ -89,8 +89,11 @@ fn update(timing: FlashTiming, new: &[u8]) -> Measured {
     let mut next_heartbeat_us = 0u64;
     let mut touch_counter = 0u8;
     let mut deadline: Option<u64> = None;
+    let mut emg = noise(7, 600);
     let mut done_at: Option<u64> = None;
-    while t < 60_000_000 && done_at.is_none_or(|d| t < d + 200_000) {
+    // After the outcome, long enough for the switch (the hand touches nothing).
+    let switch_us = u64::from(SWITCH_QUIET_MS) * 1000 + 500_000;
+    while t < 60_000_000 && done_at.is_none_or(|d| t < d + switch_us) {
         // The wire: one frame per step into the FIFO.
         if let Some(frame) = wire.pop_front() {
             assert!(dev.bus_mut().deliver(frame, FIFO_DEPTH));
@@ -100,7 +103,7 @@ fn update(timing: FlashTiming, new: &[u8]) -> Measured {
         }
         // The ADC: every sample that is due; a tick makes the hand answer.
         while sample_time_us(n) <= t {
-            let sample = [100, -100, 50];
+            let sample = emg(n);
             if dev.on_sample(&sample, t) {
                 if let Some(last) = last_tick_us {
                     m.longest_tick_gap_us = m.longest_tick_gap_us.max(t - last);

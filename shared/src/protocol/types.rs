@@ -110,6 +110,9 @@ wire_enum! {
         JointTargetTimeout = 0x22,
         /// A joint motor failed or stalled (hand); detail: joint index.
         MotorFault = 0x23,
+        /// The hand reports that it is not operational (controller): detail: the hand's
+        /// [`NodeState`] from its heartbeat, or 0xFF after a fault frame of the hand.
+        HandNotOperational = 0x24,
         /// A peer's heartbeat stopped; detail: its [`Node`] value; value: ms since last.
         HeartbeatLost = 0x30,
         /// The CAN controller went bus-off and recovered; value: bus-off count since boot.
@@ -120,6 +123,11 @@ wire_enum! {
         WatchdogReset = 0x50,
         /// A control tick missed its deadline; value: µs late (saturating).
         TickOverrun = 0x51,
+        /// The network step failed (controller): the targets are held.
+        NetworkStepFailed = 0x52,
+        /// A stored update waits for a safe moment to run (controller, informational,
+        /// repeated every second while it waits); detail: its slot (1 A, 2 B).
+        UpdatePending = 0x60,
     }
 }
 

@@ -30,6 +30,9 @@ pub enum SlotStatus {
     Incompatible(Incompatibility),
     /// Committed, with a lower sequence than the active slot; not verified.
     Standby { seq: u32 },
+    /// Stored, verified and committed by a transfer; runs at the next safe moment (and,
+    /// being the newest, after a reboot).
+    Pending { seq: u32 },
     /// The model that runs.
     Active { seq: u32 },
 }

@@ -56,15 +56,19 @@
 //!
 //! # Model updates
 //!
-//! The protocol's transfer (docs/protocol.md) writes into the inactive slot only: `Begin`
-//! erases it, segments are stored in order through a 96-byte stage, `End` reads the image
-//! back, checks its CRC-32C, the model decoder and this device's compatibility, then writes
-//! the slot header and, last, the commit mark, and switches to the new model at once
-//! (extractor, schedule and network from rest). Any failure is an abort with its reason and
-//! the running model continues (from rest). Acks: `Ready` after Begin, `Progress` after
-//! every [`TRANSFER_WINDOW`] segments or at once after a gap (go-back-N), `Complete` after
-//! End (repeated for a repeated End). The controller never answers "busy": it does its
-//! flash work inside `poll` before the next frame is read.
+//! The protocol's transfer (docs/protocol.md) writes into the inactive slot only. `Begin`
+//! is answered at once with "wait" (`Ready`, window 0); the slot is then erased one erase
+//! unit per poll, after that poll's frames went out (units that read blank are skipped), and
+//! `Ready` with the window follows. A repeated `Begin` before the first segment gets the
+//! same answer without a second erase. Segments are stored in order through a 96-byte
+//! stage; `End` reads the image back, checks its CRC-32C, the model decoder and this
+//! device's compatibility, then writes the slot header and, last, the commit mark, and
+//! switches to the new model (extractor, schedule and network from rest). Any failure is
+//! an abort with its reason and changes nothing that runs. Acks: `Ready` after Begin,
+//! `Progress` after every [`TRANSFER_WINDOW`] segments or at once after a gap (go-back-N),
+//! `Complete` after End (repeated for a repeated End). A transfer ends with `Timeout` after
+//! `IDLE_TIMEOUT_MS` without progress or `TRANSFER_DEADLINE_MS` after its Begin, and with
+//! `OutOfOrder` after `MAX_RESENT_SEGMENTS` duplicates and gaps (shared's protocol).
 //!
 //! # Memory
 //!
@@ -184,6 +188,10 @@ pub struct Controller<B: CanBus, F, W> {
     in_bus_off: bool,
     overruns_reported: u32,
     transfer: transfer::Transfer,
+    /// A stored update waiting for a safe moment.
+    pending: Option<transfer::Pending>,
+    /// The last touch frame with a fingertip in contact (or faulty).
+    last_contact_us: u64,
     tx: Deque<B::Frame, TX_QUEUE_LEN>,
     counters: Counters,
 }
@@ -235,6 +243,8 @@ where
             in_bus_off: false,
             overruns_reported: 0,
             transfer: transfer::Transfer::IDLE,
+            pending: None,
+            last_contact_us: now_us,
             tx: Deque::new(),
             counters: Counters::default(),
         };
@@ -261,6 +271,7 @@ where
         }
         self.transfer_timeout(now_us);
         self.update_hand_faults(now_us);
+        self.switch_when_safe(now_us);
         self.report_faults(now_us);
         self.heartbeat(now_us);
         self.feed_watchdog(now_us);
@@ -287,6 +298,9 @@ where
             Message::Touch(t) => {
                 self.touch = t.touched.bits() & !t.faulty.bits();
                 self.last_touch_us = now_us;
+                if t.touched.bits() | t.faulty.bits() != 0 {
+                    self.last_contact_us = now_us;
+                }
             }
             Message::JointStates(angles) => {
                 angles.write_into(&mut self.measured);
@@ -331,15 +345,23 @@ where
 
     /// What the controller tells the bus it is doing.
     pub fn state(&self) -> NodeState {
-        if self.transfer.receiving() {
-            NodeState::Updating
-        } else if self.active.is_none() {
+        if self.active.is_none() {
             NodeState::Fault
-        } else if self.faults.is_empty() {
-            NodeState::Operational
-        } else {
+        } else if !self.faults.is_empty() {
             NodeState::SafeHold
+        } else if self.transfer.receiving() || self.pending.is_some() {
+            // The running model controls the hand meanwhile.
+            NodeState::Updating
+        } else {
+            NodeState::Operational
         }
+    }
+
+    /// The slot of a stored update that waits for a safe moment to run.
+    pub fn pending_slot(&self) -> ModelSlot {
+        self.pending
+            .as_ref()
+            .map_or(ModelSlot::None, |p| p.slot().wire())
     }
 
     /// The slot that runs (`None` without a model).

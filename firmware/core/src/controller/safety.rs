@@ -51,6 +51,14 @@ pub const HAND_HEARTBEAT_TIMEOUT_MS: u32 = myogrip_shared::protocol::HEARTBEAT_T
 /// alive. Three periods tolerate one late tick without feeding a stalled loop.
 pub const WATCHDOG_MAX_TICK_GAP_TICKS: u32 = 3;
 
+/// A stored update runs only once no fingertip has touched anything (nor reported a
+/// fault) for this long and no fault is active: no object is held, so the switch cannot
+/// drop one, and no grasp is under way. The download itself is not a hold: the running
+/// model controls the hand until the switch.
+pub const SWITCH_QUIET_MS: u32 = 1_000;
+/// While an update waits for that moment, an `UpdatePending` frame says so this often.
+pub const UPDATE_PENDING_REPORT_MS: u32 = 1_000;
+
 /// The STM32F446 board's independent watchdog (IWDG): its nominal timeout, 4 s. It is
 /// clocked by the LSI, 32 kHz nominal but 17–47 kHz over parts and temperature
 /// (datasheet), so the timeout is as short as [`IWDG_MIN_TIMEOUT_MS`].

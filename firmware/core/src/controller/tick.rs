@@ -122,7 +122,8 @@ where
             let open = &safety::OPEN_POSTURE_CDEG;
             return Some(safety::rate_limit(&self.targets.0, open, self.step_limit));
         };
-        if self.transfer.receiving() || faults.intersects(FaultSet::EMG) {
+        // A download is not a hold: the running model controls the hand meanwhile.
+        if faults.intersects(FaultSet::EMG) {
             return None;
         }
         // Inputs: the features (0 past the frame), then the touch bits; written straight

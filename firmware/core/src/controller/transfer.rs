@@ -4,7 +4,7 @@
 
 use myogrip_shared::model::{Header, Model, ModelError};
 use myogrip_shared::protocol::{
-    ACK_TIMEOUT_MS, AbortReason, AckStatus, BUSY_ACK_INTERVAL_MS, DETAIL_NONE, IDLE_TIMEOUT_MS,
+    ACK_TIMEOUT_MS, AbortReason, FaultReason, AckStatus, BUSY_ACK_INTERVAL_MS, DETAIL_NONE, IDLE_TIMEOUT_MS,
     MAX_RESENT_SEGMENTS, Message, ModelSlot, SEGMENT_BYTES, TRANSFER_DEADLINE_MS, TransferAbort,
     TransferAck, TransferBegin, TransferData, TransferEnd, image_crc32, segment_count,
 };
@@ -12,7 +12,7 @@ use myogrip_shared::protocol::{
 use super::slots::{self, BLOCK_BYTES, COMMIT_OFFSET, HEADER_OFFSET, IMAGE_OFFSET, SlotHeader};
 use super::{
     BusHealth, CanBus, Controller, MAX_ACTIVE_IMAGE_BYTES, ModelFlash, SlotId, SlotStatus,
-    Watchdog, compat,
+    Watchdog, compat, safety,
 };
 
 /// Segments the flasher may send per ack: 16 segments are one 96-byte stage, so a window
@@ -244,6 +244,7 @@ fn next_unit_end(at: u32, to: u32, unit: usize) -> u32 {
 
 /// Erases one unit unless it reads blank already (a repeated or restarted `Begin` on a
 /// slot that nothing was written to costs a read, not a sector erase); true if it erased.
+#[inline(never)]
 fn erase_unit<F: ModelFlash>(flash: &mut F, from: u32, to: u32) -> Result<bool, ()> {
     let mut chunk = [0u8; 32];
     let mut at = from;
@@ -346,7 +347,9 @@ where
         let slot = self.inactive_slot();
         let base = geometry.base(slot);
         let end = base + geometry.erase_len(b.size, F::ERASE_SIZE);
-        // The slot is about to change: whatever boot found in it is gone.
+        // The slot is about to change: whatever boot found in it (or an update waiting in it)
+        // is gone.
+        self.pending = None;
         self.boot
             .set(slot, SlotStatus::Invalid(slots::SlotError::Uncommitted));
         let segments = segment_count(b.size);
@@ -381,6 +384,7 @@ where
     /// [`LONGEST_FLASH_STALL_MS`](myogrip_shared::protocol::LONGEST_FLASH_STALL_MS) with
     /// the CPU stalled); then `Ready` with the window, or the "wait" again every
     /// [`BUSY_ACK_INTERVAL_MS`]. Returns whether it queued a frame.
+    #[inline(never)]
     pub(super) fn transfer_work(&mut self, now_us: u64) -> bool {
         let State::Receiving(r) = &mut self.transfer.state else {
             return false;
@@ -416,6 +420,7 @@ where
 
     /// At the start of a poll after flash work: the timers that measure silence (the
     /// transfer's, the hand's) start again now, since the stall was ours, not theirs.
+    #[inline(never)]
     pub(super) fn after_stall(&mut self, now_us: u64) {
         if !core::mem::take(&mut self.transfer.stalled) {
             return;
@@ -501,7 +506,7 @@ where
             }
             _ => return self.not_in_transfer(now_us),
         };
-        match self.verify_and_commit(slot, size, Some(crc)) {
+        match self.verify_and_commit(slot, size, Some(crc), Switch::WhenSafe) {
             Ok(computed) => {
                 self.counters.transfers_completed =
                     self.counters.transfers_completed.saturating_add(1);
@@ -570,6 +575,7 @@ where
         let slot = self.inactive_slot();
         let base = geometry.base(slot);
         let failed = |at: u32| refusal((AbortReason::FlashWriteFailed, DETAIL_NONE, at));
+        self.pending = None;
         self.boot
             .set(slot, SlotStatus::Invalid(slots::SlotError::Uncommitted));
         erase_units(
@@ -589,19 +595,22 @@ where
             self.flash.write(base + at, bytes).map_err(|_| failed(at))?;
             at += chunk.len() as u32;
         }
-        self.verify_and_commit(slot, size, None).map_err(refusal)?;
+        self.verify_and_commit(slot, size, None, Switch::Now)
+            .map_err(refusal)?;
         Ok(slot.wire())
     }
 
     /// Reads the written image back into the model buffer, checks CRC (against `announced`
-    /// if given), decoder and compatibility, writes header then commit mark, and activates
-    /// it. A refusal changes nothing that runs: the running model works from its packed
-    /// weights and state, never from the buffer, and activation writes those last.
+    /// if given), decoder and compatibility, writes header then commit mark, and switches
+    /// to it as `switch` says. A refusal changes nothing that runs: the running model works
+    /// from its packed weights and state, never from the buffer, and activation writes
+    /// those last.
     fn verify_and_commit(
         &mut self,
         slot: SlotId,
         size: u32,
         announced: Option<u32>,
+        switch: Switch,
     ) -> Result<u32, Refusal> {
         let failed = |at: u32| (AbortReason::FlashWriteFailed, DETAIL_NONE, at);
         let geometry = self.geometry.ok_or(failed(0))?;
@@ -633,21 +642,100 @@ where
             .write(base + COMMIT_OFFSET, &slots::commit_block())
             .map_err(|_| failed(COMMIT_OFFSET))?;
         self.max_seq = seq;
-        let previous = self.active.as_ref().map(|a| (a.slot, a.seq));
-        match self.activate_buffer(slot, seq, computed, len) {
-            Ok(()) => {}
-            Err(SlotStatus::ModelInvalid(e)) => {
-                return Err((AbortReason::ModelInvalid, e.code(), 0));
-            }
-            Err(SlotStatus::Incompatible(i)) => {
-                return Err((AbortReason::Incompatible, i.code(), 0));
-            }
-            Err(_) => return Err(failed(IMAGE_OFFSET)),
+        let committed = Committed {
+            slot,
+            seq,
+            image_crc: computed,
+            len,
+        };
+        if switch == Switch::WhenSafe && self.active.is_some() {
+            // The running model goes on; `switch_when_safe` makes the change.
+            self.boot.set(slot, SlotStatus::Pending { seq });
+            self.pending = Some(Pending {
+                committed,
+                reported_us: None,
+            });
+            return Ok(computed);
         }
-        self.boot.set(slot, SlotStatus::Active { seq });
-        if let Some((old, old_seq)) = previous.filter(|(old, _)| *old != slot) {
+        match self.activate_committed(committed) {
+            Ok(()) => Ok(computed),
+            Err(SlotStatus::ModelInvalid(e)) => Err((AbortReason::ModelInvalid, e.code(), 0)),
+            Err(SlotStatus::Incompatible(i)) => Err((AbortReason::Incompatible, i.code(), 0)),
+            Err(_) => Err(failed(IMAGE_OFFSET)),
+        }
+    }
+
+    /// Makes the committed image in the buffer the running model, and says so in the boot
+    /// report (the slot it replaces becomes the standby).
+    fn activate_committed(&mut self, c: Committed) -> Result<(), SlotStatus> {
+        let previous = self.active.as_ref().map(|a| (a.slot, a.seq));
+        if let Err(status) = self.activate_buffer(c.slot, c.seq, c.image_crc, c.len) {
+            self.boot.set(c.slot, status);
+            return Err(status);
+        }
+        self.boot.set(c.slot, SlotStatus::Active { seq: c.seq });
+        if let Some((old, old_seq)) = previous.filter(|(old, _)| *old != c.slot) {
             self.boot.set(old, SlotStatus::Standby { seq: old_seq });
         }
-        Ok(computed)
+        Ok(())
+    }
+
+    /// A stored and committed update waits for a safe moment ([`safety::SWITCH_QUIET_MS`]
+    /// without fingertip contact, and no fault); until then the running model controls
+    /// the hand and an `UpdatePending` frame says so every
+    /// [`safety::UPDATE_PENDING_REPORT_MS`].
+    #[inline(never)]
+    pub(super) fn switch_when_safe(&mut self, now_us: u64) {
+        let Some(p) = self.pending.as_mut() else {
+            return;
+        };
+        let quiet = u64::from(safety::SWITCH_QUIET_MS) * 1000;
+        let safe = self.faults.is_empty() && now_us.saturating_sub(self.last_contact_us) >= quiet;
+        if !safe {
+            let every = u64::from(safety::UPDATE_PENDING_REPORT_MS) * 1000;
+            if p.reported_us.is_none_or(|t| now_us.saturating_sub(t) >= every) {
+                p.reported_us = Some(now_us);
+                let slot = p.committed.slot.wire().to_u8();
+                self.fault_frame(FaultReason::UpdatePending, slot, 0);
+            }
+            return;
+        }
+        let committed = p.committed;
+        self.pending = None;
+        // Verified before it was committed, so this cannot fail short of a bug; if it does,
+        // the running model stays and the boot report names the reason.
+        let _ = self.activate_committed(committed);
+    }
+}
+
+/// When a verified update becomes the running model.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Switch {
+    /// At once: no model runs yet, or the board installs its built-in model.
+    Now,
+    /// At the next safe moment ([`Controller::switch_when_safe`]).
+    WhenSafe,
+}
+
+/// A committed image in the model buffer.
+#[derive(Clone, Copy)]
+struct Committed {
+    slot: SlotId,
+    seq: u32,
+    image_crc: u32,
+    len: usize,
+}
+
+/// An update that is stored and committed and waits to run.
+#[derive(Clone, Copy)]
+pub(super) struct Pending {
+    committed: Committed,
+    /// When `UpdatePending` was last sent.
+    reported_us: Option<u64>,
+}
+
+impl Pending {
+    pub(super) fn slot(&self) -> SlotId {
+        self.committed.slot
     }
 }

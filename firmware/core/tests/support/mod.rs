@@ -310,3 +310,16 @@ pub fn write_slot_raw(flash: &mut Flash, slot_base: usize, seq: u32, image: &[u8
     cells[slot_base + 32..slot_base + 36].copy_from_slice(b"COMT");
     cells[slot_base + 64..slot_base + 64 + image.len()].copy_from_slice(image);
 }
+
+/// Runs the device from `now` for 1.5 s with a hand that touches nothing and healthy EMG:
+/// long enough for a stored update to find its safe moment
+/// (`safety::SWITCH_QUIET_MS` without contact and no fault). Returns the time after it.
+pub fn run_idle(dev: &mut Device, now: u64) -> u64 {
+    let mut first = (u128::from(now) * u128::from(RATE_MHZ) / 1_000_000_000) as u64 + 1;
+    while sample_time_us(first) <= now {
+        first += 1;
+    }
+    let count = 4_002;
+    run(dev, &mut Hand::default(), first, count, noise(99, 600));
+    sample_time_us(first + count - 1)
+}
