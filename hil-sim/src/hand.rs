@@ -12,10 +12,10 @@
 //! - **Reports** after every tick: `JointStates` 0x110–0x113 (measured angles, cdeg) then
 //!   `Touch` 0x108 (last, so a lock-step controller knows the report is complete).
 //! - **Episode**: step 1 is the first tick after the controller announced a freshly
-//!   activated model, which it does (a) with `TransferAck(Complete)` when a model was
-//!   flashed (the core switches to it at once: fresh feature extractor, tick schedule from
-//!   0, network at rest) or (b) with its first heartbeat after a boot (counter 0) carrying
-//!   a model CRC. On that announcement the hand resets its world to the state it was built
+//!   activated model, which it does with a heartbeat: (a) the one it sends at once when a
+//!   flashed model switches in (at its safe moment: fresh feature extractor, tick schedule
+//!   from 0, network at rest), whose model CRC differs from the last, or (b) its first
+//!   heartbeat after a boot (counter 0) carrying a model CRC. On that announcement the hand resets its world to the state it was built
 //!   in and reports it (the touch of "step 0", the trainer's `c(0)`). Steps 1..=N (1200)
 //!   then step the world with `base_height_m(env, step)` (environment 2 with an object,
 //!   environment 1 without); afterwards the hand holds (reports, no physics) until the next
@@ -30,7 +30,7 @@ use embedded_can::Frame;
 use myogrip_can::link::{CanLink, LinkError};
 use myogrip_shared::joints::JOINT_COUNT;
 use myogrip_shared::protocol::{
-    self, AckStatus, DETAIL_NONE, Fault, FaultReason, HandHeartbeat, JointAngles, Message, Node,
+    self, DETAIL_NONE, Fault, FaultReason, HandHeartbeat, JointAngles, Message, Node,
     NodeState, PROTOCOL_VERSION, RawFrame, Touch, TouchMask, id,
 };
 use myogrip_world::emg_data::{Motion, Sequence, step_motions};
@@ -101,6 +101,8 @@ pub struct Hand {
     ticks_since_heartbeat: u32,
     ticks_since_controller: u32,
     controller_lost: bool,
+    /// The model CRC of the controller's last heartbeat.
+    model_crc: u32,
     touch_counter: u8,
     heartbeat_counter: u8,
     fault_counter: u8,
@@ -143,6 +145,7 @@ impl Hand {
             ticks_since_heartbeat: 0,
             ticks_since_controller: 0,
             controller_lost: false,
+            model_crc: 0,
             touch_counter: 0,
             heartbeat_counter: 0,
             fault_counter: 0,
@@ -197,12 +200,13 @@ impl Hand {
                     self.controller_lost = false;
                     self.fault(FaultReason::Cleared, DETAIL_NONE, 0, out);
                 }
-                if hb.counter == 0 && hb.model_crc32 != 0 {
+                // A model starts to run (at boot, or an update switched in, which the
+                // controller's heartbeat reports at once): a new episode.
+                let switched = hb.model_crc32 != self.model_crc;
+                self.model_crc = hb.model_crc32;
+                if hb.model_crc32 != 0 && (hb.counter == 0 || switched) {
                     self.start_episode(out);
                 }
-            }
-            Message::TransferAck(ack) if ack.status == AckStatus::Complete => {
-                self.start_episode(out);
             }
             _ => {}
         }

@@ -367,3 +367,49 @@ fn watchdog_is_fed_only_while_the_control_loop_ticks() {
     dev.poll(t + 200_000);
     assert_eq!(dev.watchdog().feeds, before);
 }
+
+#[test]
+fn a_hand_that_is_not_operational_holds_the_controller() {
+    let (mut dev, mut hand, start) = operational();
+    let mut emg = noise(8, 700);
+    // The hand's heartbeat says SafeHold (e.g. it lost our targets).
+    hand.state = NodeState::SafeHold;
+    let log = run(&mut dev, &mut hand, start, SAMPLES_PER_S / 2, &mut emg);
+    let (_, fault) = first(&log, FaultReason::HandNotOperational).expect("a fault frame");
+    assert_eq!(
+        (fault.detail, fault.state),
+        (NodeState::SafeHold.to_u8(), NodeState::SafeHold)
+    );
+    assert_eq!(dev.state(), NodeState::SafeHold);
+    let held = *dev.targets();
+    run(&mut dev, &mut hand, start + SAMPLES_PER_S / 2, SAMPLES_PER_S / 4, &mut emg);
+    assert_eq!(*dev.targets(), held, "targets held while the hand is down");
+    hand.state = NodeState::Operational;
+    let log = run(&mut dev, &mut hand, start + 3 * SAMPLES_PER_S / 4, SAMPLES_PER_S / 2, &mut emg);
+    assert!(first(&log, FaultReason::Cleared).is_some());
+    assert_eq!(dev.state(), NodeState::Operational);
+}
+
+#[test]
+fn a_hand_fault_frame_holds_until_the_hand_clears_it() {
+    let (mut dev, mut hand, start) = operational();
+    let mut emg = noise(9, 700);
+    let fault = |reason| {
+        Message::HandFault(Fault {
+            reason,
+            detail: 3,
+            state: NodeState::Operational,
+            counter: 0,
+            value: 0,
+        })
+    };
+    push(&mut dev, fault(FaultReason::MotorFault));
+    let log = run(&mut dev, &mut hand, start, SAMPLES_PER_S / 4, &mut emg);
+    let (_, f) = first(&log, FaultReason::HandNotOperational).expect("a fault frame");
+    assert_eq!(f.detail, 0xFF);
+    assert_eq!(dev.state(), NodeState::SafeHold);
+    push(&mut dev, fault(FaultReason::Cleared));
+    let log = run(&mut dev, &mut hand, start + SAMPLES_PER_S / 4, SAMPLES_PER_S / 4, &mut emg);
+    assert!(first(&log, FaultReason::Cleared).is_some());
+    assert_eq!(dev.state(), NodeState::Operational);
+}

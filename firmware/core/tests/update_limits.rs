@@ -281,5 +281,6 @@ fn an_update_stored_during_a_grasp_waits_until_the_hand_has_let_go() {
         .expect("a heartbeat naming the new model");
     let after_ms = (switched - released) / 1000;
     let quiet = u64::from(myogrip_firmware::controller::safety::SWITCH_QUIET_MS);
-    assert!((quiet..=quiet + 150).contains(&after_ms), "{after_ms} ms");
+    // Counted from the last touch frame with contact, up to one tick before `released`.
+    assert!((quiet - 20..=quiet + 20).contains(&after_ms), "{after_ms} ms");
 }

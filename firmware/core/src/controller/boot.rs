@@ -179,6 +179,9 @@ where
         self.schedule = Some(schedule);
         self.apply_timing(period);
         self.faults = self.faults.minus(FaultSet::EMG);
+        self.faults.set(ActiveFault::NetworkStep, false);
+        // The heartbeat names the new model at once.
+        self.next_heartbeat_us = 0;
         Ok(())
     }
 }

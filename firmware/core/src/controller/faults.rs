@@ -19,6 +19,11 @@ pub enum ActiveFault {
     HandHeartbeatLost,
     /// No valid model in either slot (the fault frame says why).
     NoModel,
+    /// The hand reports Fault or SafeHold in its heartbeat, or sent a fault frame that it
+    /// has not cleared.
+    HandNotOperational,
+    /// The network step failed (latched until another model is activated).
+    NetworkStep,
 }
 
 impl ActiveFault {
@@ -31,12 +36,14 @@ impl ActiveFault {
             ActiveFault::TouchTimeout => 1 << 20,
             ActiveFault::HandHeartbeatLost => 1 << 21,
             ActiveFault::NoModel => 1 << 22,
+            ActiveFault::HandNotOperational => 1 << 23,
+            ActiveFault::NetworkStep => 1 << 24,
         }
     }
 
     /// Every fault, in bit order (the order fault frames are sent in).
-    pub const ALL: [ActiveFault; 23] = {
-        let mut all = [ActiveFault::NoModel; 23];
+    pub const ALL: [ActiveFault; 25] = {
+        let mut all = [ActiveFault::NoModel; 25];
         let mut i = 0;
         while i < 8 {
             all[i] = ActiveFault::EmgFlat(i as u8);
@@ -51,6 +58,8 @@ impl ActiveFault {
         all[20] = ActiveFault::TouchTimeout;
         all[21] = ActiveFault::HandHeartbeatLost;
         all[22] = ActiveFault::NoModel;
+        all[23] = ActiveFault::HandNotOperational;
+        all[24] = ActiveFault::NetworkStep;
         all
     };
 }
@@ -70,6 +79,8 @@ impl FaultSet {
     pub const EMG: FaultSet = FaultSet(0xFFFF);
     /// Faults of the hand's reporting: stop motion at the last measured posture.
     pub const HAND_SILENT: FaultSet = FaultSet(0x3F << 16);
+    /// Faults that hold the last targets: EMG, the hand not operational, the network.
+    pub const HOLD: FaultSet = FaultSet(0xFFFF | 0b11 << 23);
 
     pub const fn contains(self, fault: ActiveFault) -> bool {
         self.0 & fault.bit() != 0

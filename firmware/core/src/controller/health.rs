@@ -4,7 +4,7 @@
 
 use myogrip_shared::protocol::{
     ControllerHeartbeat, DETAIL_NONE, FaultReason, HEARTBEAT_PERIOD_MS, Message, Node,
-    PROTOCOL_VERSION,
+    NodeState, PROTOCOL_VERSION,
 };
 
 use super::{ActiveFault, BusHealth, CanBus, Controller, ModelFlash, Watchdog, safety};
@@ -44,6 +44,12 @@ where
             late(self.last_heartbeat_us, hb),
         );
         self.faults.set(ActiveFault::NoModel, self.active.is_none());
+        let hand_down = matches!(
+            self.hand_state,
+            Some(NodeState::Fault | NodeState::SafeHold)
+        );
+        self.faults
+            .set(ActiveFault::HandNotOperational, hand_down || self.hand_fault);
     }
 
     /// A fault frame for every fault that started; `Cleared` when the last one ended.
@@ -100,6 +106,14 @@ where
                 since(self.last_heartbeat_us),
             ),
             ActiveFault::NoModel => (self.no_model.0, self.no_model.1, 0),
+            ActiveFault::HandNotOperational => {
+                let detail = match self.hand_state {
+                    Some(s @ (NodeState::Fault | NodeState::SafeHold)) => s.to_u8(),
+                    _ => DETAIL_NONE,
+                };
+                (FaultReason::HandNotOperational, detail, 0)
+            }
+            ActiveFault::NetworkStep => (FaultReason::NetworkStepFailed, DETAIL_NONE, 0),
         }
     }
 

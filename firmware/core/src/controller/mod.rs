@@ -180,6 +180,8 @@ pub struct Controller<B: CanBus, F, W> {
     last_joint_state_us: [u64; protocol::JOINT_GROUPS],
     last_heartbeat_us: u64,
     hand_state: Option<NodeState>,
+    /// The hand sent a fault frame and no `Cleared` since.
+    hand_fault: bool,
     faults: FaultSet,
     reported: FaultSet,
     fault_counter: u8,
@@ -235,6 +237,7 @@ where
             last_joint_state_us: [now_us; protocol::JOINT_GROUPS],
             last_heartbeat_us: now_us,
             hand_state: None,
+            hand_fault: false,
             faults: FaultSet::EMPTY,
             reported: FaultSet::EMPTY,
             fault_counter: 0,
@@ -315,8 +318,9 @@ where
                 self.hand_state = Some(h.state);
                 self.last_heartbeat_us = now_us;
             }
-            Message::HandFault(_) => {
+            Message::HandFault(f) => {
                 self.counters.hand_faults = self.counters.hand_faults.saturating_add(1);
+                self.hand_fault = f.reason != FaultReason::Cleared;
             }
             Message::TransferBegin(b) => self.on_transfer_begin(b, now_us),
             Message::TransferData(d) => self.on_transfer_data(d, now_us),

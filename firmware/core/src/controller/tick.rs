@@ -9,7 +9,7 @@ use myogrip_shared::network::NetworkError;
 use myogrip_shared::protocol::{self, JointAngles, Message};
 
 use super::tx::{FLUSH_ATTEMPTS, transmit_counted};
-use super::{BusHealth, CanBus, Controller, FaultSet, ModelFlash, Watchdog, safety};
+use super::{ActiveFault, BusHealth, CanBus, Controller, FaultSet, ModelFlash, Watchdog, safety};
 use crate::kernels::{self, DspLayer};
 
 impl<B, F, W> Controller<B, F, W>
@@ -123,7 +123,7 @@ where
             return Some(safety::rate_limit(&self.targets.0, open, self.step_limit));
         };
         // A download is not a hold: the running model controls the hand meanwhile.
-        if faults.intersects(FaultSet::EMG) {
+        if faults.intersects(FaultSet::HOLD) {
             return None;
         }
         // Inputs: the features (0 past the frame), then the touch bits; written straight
@@ -159,6 +159,7 @@ where
         };
         let Ok(outputs) = step else {
             self.counters.network_errors = self.counters.network_errors.saturating_add(1);
+            self.faults.set(ActiveFault::NetworkStep, true);
             return None;
         };
         match <&[i16; JOINT_COUNT]>::try_from(outputs) {
@@ -172,5 +173,48 @@ where
             }
         }
         None
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::controller::sim::{SimBus, SimFlash, SimWatchdog};
+    use crate::controller::{Controller, DeviceConfig};
+    use myogrip_shared::protocol::{FaultReason, NodeState, decode};
+
+    const MODEL: &[u8] = include_bytes!("../../../../shared/vectors/model.myogrip");
+
+    #[test]
+    fn a_failing_network_step_is_a_fault_that_holds() {
+        let mut dev = Controller::new(
+            SimBus::new(),
+            SimFlash::<16384, 8, 2048>::new(),
+            SimWatchdog::default(),
+            DeviceConfig::PAPER,
+            0,
+        );
+        dev.provision(MODEL).unwrap();
+        // A corrupted RAM copy: an input count the network does not take.
+        if let Some(a) = dev.active.as_mut() {
+            a.channels += 1;
+        }
+        let rate = dev.config().rate_mhz;
+        let mut n = 1;
+        while dev.counters().ticks < 3 {
+            let now = myogrip_shared::emg::sample_time_us(rate, n);
+            dev.on_sample(&[100, -80, 40], now);
+            n += 1;
+        }
+        let held = *dev.targets();
+        assert!(dev.faults().contains(ActiveFault::NetworkStep));
+        assert_eq!(dev.counters().network_errors, 1, "held after the first failure");
+        assert_eq!(dev.state(), NodeState::SafeHold);
+        assert_eq!(*dev.targets(), held);
+        dev.poll(myogrip_shared::emg::sample_time_us(rate, n));
+        let reported = core::iter::from_fn(|| dev.bus_mut().pop_sent()).any(|f| {
+            matches!(decode(&f), Ok(Message::ControllerFault(f)) if f.reason == FaultReason::NetworkStepFailed)
+        });
+        assert!(reported);
     }
 }

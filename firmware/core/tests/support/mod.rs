@@ -182,6 +182,8 @@ pub struct Hand {
     pub touch: bool,
     pub heartbeat: bool,
     pub touch_mask: u8,
+    /// The state its heartbeat reports.
+    pub state: NodeState,
     pub posture: [i16; JOINT_COUNT],
     next_heartbeat_us: u64,
     counter: u8,
@@ -194,6 +196,7 @@ impl Default for Hand {
             touch: true,
             heartbeat: true,
             touch_mask: 0,
+            state: NodeState::Operational,
             posture: [0; JOINT_COUNT],
             next_heartbeat_us: 0,
             counter: 0,
@@ -230,7 +233,7 @@ impl Hand {
             push(
                 dev,
                 Message::HandHeartbeat(HandHeartbeat {
-                    state: NodeState::Operational,
+                    state: self.state,
                     counter: self.counter,
                     protocol_version: PROTOCOL_VERSION,
                 }),
