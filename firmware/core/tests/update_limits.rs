@@ -3,7 +3,7 @@
 //! model that runs; and the slot sequence number wrapping.
 mod support;
 
-use myogrip_firmware::controller::{ActiveFault, SlotStatus};
+use myogrip_firmware::controller::{ActiveFault, Incompatibility, SlotStatus};
 use myogrip_firmware::controller::sim::flasher::{Flasher, Outcome, Seg};
 use myogrip_shared::protocol::{
     AbortReason, IDLE_TIMEOUT_MS, MAX_RESENT_SEGMENTS, Message, ModelSlot, NodeState,
@@ -283,4 +283,35 @@ fn an_update_stored_during_a_grasp_waits_until_the_hand_has_let_go() {
     let quiet = u64::from(myogrip_firmware::controller::safety::SWITCH_QUIET_MS);
     // Counted from the last touch frame with contact, up to one tick before `released`.
     assert!((quiet - 20..=quiet + 20).contains(&after_ms), "{after_ms} ms");
+}
+
+#[test]
+fn the_safety_thresholds_are_the_devices_not_the_models() {
+    let old = vector_model();
+    // A model whose emgmax would move the saturation rail past the ADC's full scale
+    // (|x| ≤ 8192: saturation never detected), and one without a high-pass (an electrode
+    // off at a DC offset never flat): both refused, with their reason.
+    let cases: [(&str, Vec<u8>, Incompatibility); 3] = [
+        ("emgmax 16384", make_model(46, |m| m.features.emgmax = 16384), Incompatibility::EmgmaxMismatch),
+        ("emgmax 64", make_model(47, |m| m.features.emgmax = 64), Incompatibility::EmgmaxMismatch),
+        ("no high-pass", make_model(48, |m| m.features.highpass_hz = 0), Incompatibility::HighpassTooLow),
+    ];
+    for (name, image, reason) in cases {
+        let mut dev = device(&old);
+        let mut now = 0;
+        let outcome = Flasher::new(&image).run(&mut dev, &mut now, |_, _| Seg::Send);
+        match outcome {
+            Outcome::Aborted(a) => {
+                assert_eq!((a.reason, a.detail), (AbortReason::Incompatible, reason.code()), "{name}")
+            }
+            other => panic!("{name}: {other:?}"),
+        }
+        assert_eq!(dev.active_model_crc(), image_crc32(&old), "{name}");
+        // Nor does one boot from a slot written by hand.
+        let mut flash = Flash::new();
+        write_slot_raw(&mut flash, 0, 1, &image);
+        let dev = boot(flash, 0);
+        assert_eq!(dev.active_slot(), ModelSlot::None, "{name}");
+        assert_eq!(dev.boot_report().a, SlotStatus::Incompatible(reason), "{name}");
+    }
 }

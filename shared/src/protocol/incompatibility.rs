@@ -27,11 +27,17 @@ pub enum Incompatibility {
     ImageTooLarge = 7,
     /// The tick schedule refuses the rate and period.
     Schedule = 8,
+    /// The model's `emgmax` differs from the ADC's full scale: its features would be
+    /// scaled for another front end.
+    EmgmaxMismatch = 9,
+    /// The model's high-pass is off or below the device's minimum, so an electrode that
+    /// came off at a DC offset would not read as flat.
+    HighpassTooLow = 10,
 }
 
 impl Incompatibility {
     /// Every reason, in code order.
-    pub const ALL: [Incompatibility; 8] = [
+    pub const ALL: [Incompatibility; 10] = [
         Self::PaperTimeBase,
         Self::TooManyChannels,
         Self::RateMismatch,
@@ -40,6 +46,8 @@ impl Incompatibility {
         Self::JointTableMismatch,
         Self::ImageTooLarge,
         Self::Schedule,
+        Self::EmgmaxMismatch,
+        Self::HighpassTooLow,
     ];
 
     /// The wire sub-code.
@@ -63,6 +71,8 @@ impl Incompatibility {
             Self::JointTableMismatch => "made for another hand (joint table)",
             Self::ImageTooLarge => "image larger than the model buffer",
             Self::Schedule => "the tick schedule refuses rate and period",
+            Self::EmgmaxMismatch => "emgmax differs from the ADC's full scale",
+            Self::HighpassTooLow => "high-pass off or below the device's minimum",
         }
     }
 }
@@ -80,12 +90,12 @@ mod tests {
     #[test]
     fn every_code_round_trips_and_is_pinned() {
         for (i, reason) in Incompatibility::ALL.iter().enumerate() {
-            // The codes are 1..=8 in order: a wire value, pinned here.
+            // The codes are 1..=10 in order: a wire value, pinned here.
             assert_eq!(usize::from(reason.code()), i + 1, "{reason:?}");
             assert_eq!(Incompatibility::from_code(reason.code()), Some(*reason));
         }
         assert_eq!(Incompatibility::from_code(0), None);
-        assert_eq!(Incompatibility::from_code(9), None);
+        assert_eq!(Incompatibility::from_code(11), None);
     }
 
     #[test]

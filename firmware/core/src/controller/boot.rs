@@ -173,7 +173,7 @@ where
             net,
             channels: model.features.used_channels(),
             extractor,
-            emg: EmgMonitor::new(model.features.temg, model.features.emgmax, period),
+            emg: EmgMonitor::new(model.features.temg, self.config.adc_full_scale, period),
             state: NetState::new(),
         });
         self.schedule = Some(schedule);

@@ -16,6 +16,12 @@ pub struct DeviceConfig {
     /// Joint-target rate limit, cdeg/s ([`super::safety::MAX_TARGET_RATE_CDEG_PER_S`] by
     /// default; `u32::MAX` disables it, which only replay tests do).
     pub max_target_rate_cdeg_per_s: u32,
+    /// The largest |sample| the ADC delivers, counts: the saturation monitor's rail, and
+    /// the `emgmax` a model must have.
+    pub adc_full_scale: u16,
+    /// The lowest high-pass cut-off a model may use, Hz: the flat-electrode monitor
+    /// relies on the high-pass to remove an electrode's DC offset.
+    pub min_highpass_hz: u16,
 }
 
 /// A model's sampling rate may differ from the device's by this much (parts per million).
@@ -23,6 +29,12 @@ pub struct DeviceConfig {
 /// time by ε: 0.1 % is 10 µs of a 10 ms tick and shifts the 50 Hz high-pass by 0.05 Hz,
 /// while covering any timer divider rounding of an MCU clock (a few ppm) and crystals.
 pub const RATE_TOLERANCE_PPM: u32 = 1_000;
+
+/// Lowest high-pass cut-off of the default configuration: 10 Hz, a time constant of 16 ms.
+/// An electrode that comes off at a DC offset then reads as flat once the offset has
+/// decayed below the flat threshold: 37 counts in about 50 ms, the ADC's full scale in
+/// about 150 ms. Off (0 Hz), it would never read flat.
+pub const MIN_HIGHPASS_HZ: u16 = 10;
 
 /// Shortest control period of the default configuration: 2 ms, 8× the Cortex-M4's tick
 /// budget (4000 instructions ≈ 50 µs at 80 MHz) plus the sample interrupts in between.
@@ -35,6 +47,8 @@ impl DeviceConfig {
         rate_mhz: myogrip_shared::emg::PAPER_RATE_MHZ,
         min_control_period_us: DEFAULT_MIN_CONTROL_PERIOD_US,
         max_target_rate_cdeg_per_s: super::safety::MAX_TARGET_RATE_CDEG_PER_S,
+        adc_full_scale: myogrip_shared::emg::PAPER_EMGMAX,
+        min_highpass_hz: MIN_HIGHPASS_HZ,
     };
 }
 
@@ -68,6 +82,12 @@ pub fn check(model: &Model<'_>, config: &DeviceConfig) -> Result<(), Incompatibi
     }
     if TickSchedule::new(f.rate_mhz, model.control_period_us).is_err() {
         return Err(Incompatibility::Schedule);
+    }
+    if f.emgmax != config.adc_full_scale {
+        return Err(Incompatibility::EmgmaxMismatch);
+    }
+    if f.highpass_hz < config.min_highpass_hz {
+        return Err(Incompatibility::HighpassTooLow);
     }
     Ok(())
 }

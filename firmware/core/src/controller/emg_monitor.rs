@@ -21,10 +21,12 @@ pub(super) struct EmgMonitor {
 }
 
 impl EmgMonitor {
-    pub(super) fn new(temg: u16, emgmax: u16, period_us: u32) -> EmgMonitor {
+    /// `full_scale`: the device's ADC full scale (not the model's `emgmax`, which the
+    /// compatibility check requires to equal it).
+    pub(super) fn new(temg: u16, full_scale: u16, period_us: u32) -> EmgMonitor {
         // ≤ 2 · 64 · 16: no overflow.
         let flat_below_q4 = safety::EMG_FLAT_MEAN_ABS_COUNTS * u32::from(temg) * 16;
-        let rail_counts = i32::from(emgmax) - i32::from(safety::EMG_RAIL_MARGIN_COUNTS);
+        let rail_counts = i32::from(full_scale) - i32::from(safety::EMG_RAIL_MARGIN_COUNTS);
         EmgMonitor {
             flat_below_q4,
             rail_counts,
