@@ -10,8 +10,10 @@
 //!   `sample_instructions` is the worst sample without a tick (one that completes a TEMG
 //!   window), `tick_instructions` the worst sample with a tick (its features, the network
 //!   step, targets, clamp and rate limit, frame packing and queueing).
-//! - `flash_bytes`: the firmware image `qemu`'s allocated sections outside RAM, plus
-//!   `.data`'s initial values, less the board's test input (`.test_data`, the EMG vector).
+//! - `flash_bytes`: the product image's (the STM32F446 board's `stm32`, size-optimised
+//!   release) allocated sections outside RAM, plus `.data`'s initial values. The QEMU
+//!   image's, which also holds the simulated ports and the semihosting log, is printed to
+//!   stderr beside it (less the board's test input, `.test_data`, the EMG vector).
 //! - `ram_bytes`: its statics + the controller (held by `main`; less the simulated NOR
 //!   flash inside it, which is flash on a real board) + the deepest stack the measured
 //!   calls and polls used.
@@ -197,11 +199,14 @@ pub fn run(args: &[String]) -> Result<()> {
 
     let sizes = parse_sizes(&log)?;
     let image = size::firmware_memory(&dir.join("qemu"))?;
+    let product = size::firmware_memory(&build(board("stm32")?, true)?.join("stm32"))?;
     let controller = sizes.controller.saturating_sub(sizes.simulated_flash);
     let ram = image.ram_static + controller + sizes.stack_peak;
     eprintln!(
-        "fw bench: flash {} B (image, without {} B of test EMG); RAM {} B = statics {} + \
-         controller {} (without its {} B simulated NOR) + stack peak {}",
+        "fw bench: flash {} B (the STM32F446 image; the QEMU image {} B without {} B of test \
+         EMG); RAM {} B = statics {} + controller {} (without its {} B simulated NOR) + stack \
+         peak {}",
+        product.flash,
         image.flash,
         image.test_data,
         ram,
@@ -218,7 +223,7 @@ pub fn run(args: &[String]) -> Result<()> {
     let measured = Measured {
         sample_instructions: sample,
         tick_instructions: tick,
-        flash_bytes: image.flash,
+        flash_bytes: product.flash,
         ram_bytes: ram,
     };
     let line = measured.json();

@@ -149,53 +149,57 @@ struct Active {
 
 /// The controller. `B`: the CAN bus; `F`: the model flash region (both A/B slots);
 /// `W`: the independent watchdog.
+// `repr(C)`: the fields the sample path and the tick read come first, so that Thumb-2
+// reaches them with one load each (immediate offsets stop at 4 KiB); the image buffer and
+// the packed weights, read through one pointer each, come last (fw bench).
+#[repr(C)]
 pub struct Controller<B: CanBus, F, W> {
+    counters: Counters,
+    schedule: Option<TickSchedule>,
+    active: Option<Active>,
+    faults: FaultSet,
+    /// Touch bits fed to the network (touched and not faulty).
+    touch: u8,
+    step_limit: u16,
+    period_us: u32,
+    last_tick_us: u64,
+    /// On a word boundary for the targets kernel ([`kernels::limit_targets`](crate::kernels::limit_targets)).
+    targets: WordAligned<[i16; JOINT_COUNT]>,
+    measured: [i16; JOINT_COUNT],
+    tx: Deque<B::Frame, TX_QUEUE_LEN>,
     bus: B,
-    flash: F,
+    reported: FaultSet,
+    fault_counter: u8,
+    heartbeat_counter: u8,
+    in_bus_off: bool,
+    hand_state: Option<NodeState>,
+    /// The hand sent a fault frame and no `Cleared` since.
+    hand_fault: bool,
+    overruns_reported: u32,
+    peer_timeout_us: u64,
+    last_touch_us: u64,
+    last_joint_state_us: [u64; protocol::JOINT_GROUPS],
+    last_heartbeat_us: u64,
+    next_heartbeat_us: u64,
+    /// The last touch frame with a fingertip in contact (or faulty).
+    last_contact_us: u64,
     watchdog: W,
     config: DeviceConfig,
     geometry: Option<Geometry>,
-    buf: [u8; MAX_ACTIVE_IMAGE_BYTES],
-    /// The active model's weights, packed (outside `Active` so that activating packs in
-    /// place instead of moving 5.3 KiB through the stack).
-    packed: PackedWeights,
-    active: Option<Active>,
     boot: BootReport,
     /// The newest slot sequence on flash (a new image gets one more, wrapping:
     /// [`slots::seq_newer`]).
     max_seq: u32,
     /// The fault frame sent while there is no model: reason and detail.
     no_model: (FaultReason, u8),
-    schedule: Option<TickSchedule>,
-    period_us: u32,
-    step_limit: u16,
-    peer_timeout_us: u64,
-    /// Touch bits fed to the network (touched and not faulty).
-    touch: u8,
-    measured: [i16; JOINT_COUNT],
-    /// On a word boundary for the targets kernel ([`kernels::limit_targets`](crate::kernels::limit_targets)).
-    targets: WordAligned<[i16; JOINT_COUNT]>,
-    last_tick_us: u64,
-    last_touch_us: u64,
-    last_joint_state_us: [u64; protocol::JOINT_GROUPS],
-    last_heartbeat_us: u64,
-    hand_state: Option<NodeState>,
-    /// The hand sent a fault frame and no `Cleared` since.
-    hand_fault: bool,
-    faults: FaultSet,
-    reported: FaultSet,
-    fault_counter: u8,
-    heartbeat_counter: u8,
-    next_heartbeat_us: u64,
-    in_bus_off: bool,
-    overruns_reported: u32,
     transfer: transfer::Transfer,
     /// A stored update waiting for a safe moment.
     pending: Option<transfer::Pending>,
-    /// The last touch frame with a fingertip in contact (or faulty).
-    last_contact_us: u64,
-    tx: Deque<B::Frame, TX_QUEUE_LEN>,
-    counters: Counters,
+    flash: F,
+    buf: [u8; MAX_ACTIVE_IMAGE_BYTES],
+    /// The active model's weights, packed (outside `Active` so that activating packs in
+    /// place instead of moving 5.3 KiB through the stack).
+    packed: PackedWeights,
 }
 
 impl<B, F, W> Controller<B, F, W>
