@@ -49,10 +49,16 @@ fn a_transfer_activates_the_new_model_at_a_safe_moment_and_after_reboot() {
     assert_eq!(dev.active_slot(), ModelSlot::A);
     assert_eq!(dev.pending_slot(), ModelSlot::B);
     assert_eq!(dev.boot_report().b, SlotStatus::Pending { seq: 2 });
-    run_idle(&mut dev, now);
+    let (now, _) = run_quiet(&mut dev, now, 1_500);
     assert_eq!(dev.pending_slot(), ModelSlot::None);
     assert_eq!(dev.active_slot(), ModelSlot::B);
     assert_eq!(dev.active_model_crc(), image_crc32(&new));
+    assert!(dev.on_trial());
+    assert_eq!(dev.boot_report().b, SlotStatus::Trial { seq: 2 });
+    // Healthy for the trial period: confirmed, and it stays after a reboot.
+    let trial_ms = u64::from(myogrip_firmware::controller::safety::TRIAL_MS);
+    run_quiet(&mut dev, now, trial_ms + 200);
+    assert!(!dev.on_trial());
     assert_eq!(dev.boot_report().a, SlotStatus::Standby { seq: 1 });
     assert_eq!(dev.boot_report().b, SlotStatus::Active { seq: 2 });
     assert_eq!(dev.flash().double_writes(), 0);
@@ -68,12 +74,11 @@ fn the_heartbeat_confirms_the_update() {
     let mut dev = device_with(&vector_model(), None);
     let mut now = 0;
     Flasher::new(&new).run(&mut dev, &mut now, |_, _| Seg::Send);
-    now = run_idle(&mut dev, now) + 200_000;
-    sent(&mut dev);
-    dev.poll(now);
-    let hb = sent(&mut dev)
+    let (_, log) = run_quiet(&mut dev, now, 1_500);
+    let hb = log
         .into_iter()
-        .find_map(|m| match m {
+        .rev()
+        .find_map(|(_, m)| match m {
             Message::ControllerHeartbeat(h) => Some(h),
             _ => None,
         })

@@ -215,7 +215,10 @@ fn the_slot_sequence_wraps_and_the_newer_slot_still_wins() {
         Flasher::new(&new).run(&mut dev, &mut now, |_, _| Seg::Send),
         Outcome::Complete { .. }
     ));
-    run_idle(&mut dev, now);
+    // Switched in, then confirmed by a healthy trial.
+    let trial_ms = u64::from(myogrip_firmware::controller::safety::TRIAL_MS);
+    run_quiet(&mut dev, now, 1_500 + trial_ms + 200);
+    assert!(!dev.on_trial());
     assert_eq!(dev.active_seq(), 0);
     let (_, flash, _) = dev.into_parts();
     let dev = boot(flash.reboot(), 0);

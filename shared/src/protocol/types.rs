@@ -98,6 +98,9 @@ wire_enum! {
         /// The model decodes but this firmware cannot run it (e.g. its control period or
         /// time base); detail: a firmware-defined sub-code.
         ModelIncompatible = 0x03,
+        /// A new model's trial failed (a fault before it was confirmed): the controller
+        /// went back to the other slot; detail: the reverted slot (1 A, 2 B).
+        ModelReverted = 0x04,
         /// An EMG channel is flat (electrode off); detail: channel; value: ms flat.
         EmgFlat = 0x10,
         /// An EMG channel is saturated; detail: channel; value: ms saturated.

@@ -33,6 +33,11 @@ pub enum SlotStatus {
     /// Stored, verified and committed by a transfer; runs at the next safe moment (and,
     /// being the newest, after a reboot).
     Pending { seq: u32 },
+    /// The model that runs, on trial: confirmed after [`safety::TRIAL_MS`] of healthy
+    /// operation, reverted on a fault or a reset before that.
+    Trial { seq: u32 },
+    /// Tried and never confirmed (a fault or a reset ended its trial): not run again.
+    Reverted { seq: u32 },
     /// The model that runs.
     Active { seq: u32 },
 }
@@ -78,7 +83,7 @@ where
 
     /// Boot scan: headers of both slots, then the committed ones newest first until one
     /// loads.
-    pub(super) fn scan(&mut self) {
+    pub(super) fn scan(&mut self, now_us: u64) {
         let Some(geometry) = self.geometry else {
             self.boot.set(
                 SlotId::A,
@@ -115,7 +120,7 @@ where
                 self.boot.set(slot, SlotStatus::Standby { seq: header.seq });
                 continue;
             }
-            let status = self.load(slot, &header);
+            let status = self.load(slot, &header, now_us);
             self.boot.set(slot, status);
             if self.active.is_none() && self.no_model.0 == FaultReason::NoModel {
                 // The newest refused slot names the reason.
@@ -130,20 +135,49 @@ where
     }
 
     /// Reads a committed slot into the buffer and, if it is valid and compatible, makes it
-    /// the active model (from rest).
-    fn load(&mut self, slot: SlotId, header: &SlotHeader) -> SlotStatus {
+    /// the active model (from rest): a confirmed one as it is, one that never ran on trial
+    /// (its trial mark written first, so that a reset reverts it); one tried and never
+    /// confirmed not at all.
+    pub(super) fn load(&mut self, slot: SlotId, header: &SlotHeader, now_us: u64) -> SlotStatus {
         let Some(geometry) = self.geometry else {
             return SlotStatus::Invalid(SlotError::ReadFailed);
         };
         if let Err(e) = slots::read_image(&mut self.flash, &geometry, slot, header, &mut self.buf) {
             return SlotStatus::Invalid(e);
         }
+        let marks = match slots::read_marks(&mut self.flash, &geometry, slot, header) {
+            Ok(m) => m,
+            Err(e) => return SlotStatus::Invalid(e),
+        };
+        if marks.tried && !marks.confirmed {
+            return SlotStatus::Reverted { seq: header.seq };
+        }
         // read_image succeeded, so the length fits the buffer.
         let len = usize::try_from(header.len).unwrap_or(0);
+        if !marks.tried {
+            // Checked before the mark: a model that cannot run is refused, not tried.
+            if let Err(status) = self.check_buffer(len) {
+                return status;
+            }
+            if let Err(e) = slots::write_mark(&mut self.flash, &geometry, slot, header.len, false) {
+                return SlotStatus::Invalid(e);
+            }
+        }
         match self.activate_buffer(slot, header.seq, header.image_crc, len) {
-            Ok(()) => SlotStatus::Active { seq: header.seq },
+            Ok(()) if marks.confirmed => SlotStatus::Active { seq: header.seq },
+            Ok(()) => {
+                self.start_trial(now_us);
+                SlotStatus::Trial { seq: header.seq }
+            }
             Err(status) => status,
         }
+    }
+
+    /// Decodes `buf[..len]` and checks it against the device, without activating it.
+    pub(super) fn check_buffer(&self, len: usize) -> Result<(), SlotStatus> {
+        let image = self.buf.get(..len).unwrap_or_default();
+        let model = Model::decode(image).map_err(SlotStatus::ModelInvalid)?;
+        compat::check(&model, &self.config).map_err(SlotStatus::Incompatible)
     }
 
     /// Decodes `buf[..len]`, checks it against the device and makes it the active model.
@@ -170,6 +204,7 @@ where
             slot,
             seq,
             image_crc,
+            image_len: u32::try_from(len).unwrap_or(u32::MAX),
             net,
             channels: model.features.used_channels(),
             extractor,

@@ -84,6 +84,7 @@ pub mod safety;
 pub mod sim;
 pub mod slots;
 mod transfer;
+mod trial;
 
 mod boot;
 mod emg_monitor;
@@ -139,6 +140,7 @@ struct Active {
     slot: SlotId,
     seq: u32,
     image_crc: u32,
+    image_len: u32,
     /// Shape and shifts of the weights in [`Controller`]'s packed copy.
     net: PackedNet,
     channels: usize,
@@ -195,6 +197,8 @@ pub struct Controller<B: CanBus, F, W> {
     transfer: transfer::Transfer,
     /// A stored update waiting for a safe moment.
     pending: Option<transfer::Pending>,
+    /// The active model's trial, while it runs on one.
+    trial: Option<trial::Trial>,
     flash: F,
     buf: [u8; MAX_ACTIVE_IMAGE_BYTES],
     /// The active model's weights, packed (outside `Active` so that activating packs in
@@ -251,12 +255,13 @@ where
             overruns_reported: 0,
             transfer: transfer::Transfer::IDLE,
             pending: None,
+            trial: None,
             last_contact_us: now_us,
             tx: Deque::new(),
             counters: Counters::default(),
         };
         c.apply_timing(DEFAULT_CONTROL_PERIOD_US);
-        c.scan();
+        c.scan(now_us);
         c
     }
 
@@ -278,6 +283,7 @@ where
         }
         self.transfer_timeout(now_us);
         self.update_hand_faults(now_us);
+        self.check_trial(now_us);
         self.switch_when_safe(now_us);
         self.report_faults(now_us);
         self.heartbeat(now_us);
@@ -321,6 +327,9 @@ where
             Message::HandHeartbeat(h) => {
                 self.hand_state = Some(h.state);
                 self.last_heartbeat_us = now_us;
+                if h.state == NodeState::Operational {
+                    self.trial_heard_hand();
+                }
             }
             Message::HandFault(f) => {
                 self.counters.hand_faults = self.counters.hand_faults.saturating_add(1);

@@ -58,6 +58,10 @@ pub const WATCHDOG_MAX_TICK_GAP_TICKS: u32 = 3;
 pub const SWITCH_QUIET_MS: u32 = 1_000;
 /// While an update waits for that moment, an `UpdatePending` frame says so this often.
 pub const UPDATE_PENDING_REPORT_MS: u32 = 1_000;
+/// A new model runs on trial for this long of healthy operation (ticks on time, no
+/// network step, bus or hand fault, the hand heard from) before it is confirmed: 500
+/// control ticks, long enough to see the network's outputs settle and the hand follow.
+pub const TRIAL_MS: u32 = 5_000;
 
 /// The STM32F446 board's independent watchdog (IWDG): its nominal timeout, 4 s. It is
 /// clocked by the LSI, 32 kHz nominal but 17–47 kHz over parts and temperature

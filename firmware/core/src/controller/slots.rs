@@ -1,4 +1,5 @@
-//! The A/B model store in NOR flash: two slots, each a header, a commit mark and an image.
+//! The A/B model store in NOR flash: two slots, each a header, a commit mark, an image and
+//! a trailer of two marks for the trial boot.
 //!
 //! # Slot format
 //!
@@ -7,7 +8,7 @@
 //!
 //! | bytes       | content                                                       |
 //! | ----------- | ------------------------------------------------------------- |
-//! | `[0..4]`    | magic `b"MGS1"` (slot format 1)                               |
+//! | `[0..4]`    | magic `b"MGS2"` (slot format 2)                               |
 //! | `[4..8]`    | sequence number `u32` LE: +1 per update (wrapping), the newest valid wins ([`seq_newer`]) |
 //! | `[8..12]`   | image length `u32` LE                                         |
 //! | `[12..16]`  | image CRC-32C (`protocol::IMAGE_CRC`) `u32` LE                |
@@ -16,15 +17,22 @@
 //! | `[32..36]`  | commit mark `b"COMT"`, written last                           |
 //! | `[36..64]`  | erased                                                        |
 //! | `[64..64+n]`| the model image (a model file)                                |
+//! | `[t..t+4]`  | trial mark `b"TRYD"`: the image has started to run ([`trailer_offset`] `t`: the image rounded up to 32 bytes) |
+//! | `[t+32..t+36]` | confirm mark `b"CONF"`: it ran healthily on trial     |
 //!
-//! Write order of an update: erase the slot's first `64 + n` bytes (rounded up to erase
-//! units) → image → header (one 32-byte write) → commit block (one 32-byte write). NOR bits
-//! only go 1 → 0 and every word is written exactly once after the erase. A power cut at
+//! Write order of an update: erase the slot's first `t + 64` bytes (rounded up to erase
+//! units) → image → header (one 32-byte write) → commit block (one 32-byte write); later,
+//! when the image first runs, the trial block, and once it has run healthily, the confirm
+//! block (MCUboot's test-then-confirm). NOR bits only go 1 → 0 and every word is written
+//! exactly once after the erase. A power cut at
 //! any point before the commit block is complete leaves no commit mark (a torn write of
 //! it leaves some bytes `0xFF`; the mark has none), so the slot is not valid and the other
 //! slot, never touched, still is. A slot is valid only with magic, header CRC, commit
 //! mark, image CRC, a model that decodes and a device that can run it; the valid slot with
-//! the newest sequence number ([`seq_newer`]) is the active one at boot.
+//! the newest sequence number ([`seq_newer`]) is the active one at boot, unless it was
+//! tried and never confirmed: a reset or a fault ended its trial, and the other slot runs.
+//! Any byte of a trial mark counts (a torn one was tried); only a whole confirm mark
+//! confirms.
 //!
 //! Requirements on the flash (checked at compile time): `WRITE_SIZE` and `READ_SIZE`
 //! divide 32 (the block size above).
@@ -33,10 +41,14 @@ use myogrip_shared::protocol::{ModelSlot, image_crc32};
 
 use super::ports::ModelFlash;
 
-/// Slot magic, which also names the slot format.
-pub const SLOT_MAGIC: [u8; 4] = *b"MGS1";
+/// Slot magic, which also names the slot format (2: with the trial trailer).
+pub const SLOT_MAGIC: [u8; 4] = *b"MGS2";
 /// The commit mark: no byte is `0xFF`, so a torn write of it never reads as committed.
 pub const COMMIT_MARK: [u8; 4] = *b"COMT";
+/// The trial mark, written before a committed image first runs.
+pub const TRIAL_MARK: [u8; 4] = *b"TRYD";
+/// The confirm mark, written once the image has run healthily on trial.
+pub const CONFIRM_MARK: [u8; 4] = *b"CONF";
 /// Header block at the start of a slot.
 pub const HEADER_OFFSET: u32 = 0;
 /// Every write of header or commit is one block of this size.
@@ -119,9 +131,70 @@ impl SlotHeader {
 
 /// The commit block.
 pub fn commit_block() -> [u8; BLOCK_BYTES] {
+    mark_block(COMMIT_MARK)
+}
+
+/// A block holding `mark` (the rest erased).
+pub fn mark_block(mark: [u8; 4]) -> [u8; BLOCK_BYTES] {
     let mut b = [0xFF; BLOCK_BYTES];
-    b[0..4].copy_from_slice(&COMMIT_MARK);
+    b[0..4].copy_from_slice(&mark);
     b
+}
+
+/// The trial block's offset in a slot holding an image of `len` bytes: the image rounded
+/// up to a block; the confirm block follows it.
+pub const fn trailer_offset(len: u32) -> u32 {
+    IMAGE_OFFSET + len.div_ceil(BLOCK_BYTES as u32) * BLOCK_BYTES as u32
+}
+
+/// Bytes after the image: the trial and the confirm block.
+const TRAILER_BYTES: u32 = 2 * BLOCK_BYTES as u32;
+
+/// What a committed slot's trailer says.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Marks {
+    /// It has started to run.
+    pub tried: bool,
+    /// It ran healthily on trial.
+    pub confirmed: bool,
+}
+
+/// Reads a slot's trial and confirm marks.
+pub fn read_marks<F: ModelFlash>(
+    flash: &mut F,
+    geometry: &Geometry,
+    slot: SlotId,
+    header: &SlotHeader,
+) -> Result<Marks, SlotError> {
+    let mut blocks = [0u8; 2 * BLOCK_BYTES];
+    let at = geometry.base(slot) + trailer_offset(header.len);
+    flash
+        .read(at, &mut blocks)
+        .map_err(|_| SlotError::ReadFailed)?;
+    let (trial, confirm) = blocks.split_at(BLOCK_BYTES);
+    Ok(Marks {
+        tried: trial.iter().take(4).any(|&b| b != 0xFF),
+        confirmed: confirm.get(0..4) == Some(&CONFIRM_MARK[..]),
+    })
+}
+
+/// Writes the trial (`confirm` false) or the confirm mark of a slot.
+pub fn write_mark<F: ModelFlash>(
+    flash: &mut F,
+    geometry: &Geometry,
+    slot: SlotId,
+    len: u32,
+    confirm: bool,
+) -> Result<(), SlotError> {
+    let (offset, mark) = if confirm {
+        (BLOCK_BYTES as u32, CONFIRM_MARK)
+    } else {
+        (0, TRIAL_MARK)
+    };
+    let at = geometry.base(slot) + trailer_offset(len) + offset;
+    flash
+        .write(at, &mark_block(mark))
+        .map_err(|_| SlotError::WriteFailed)
 }
 
 /// Why a slot is not valid at the flash level (model-level reasons are added by the
@@ -139,6 +212,8 @@ pub enum SlotError {
     BadLength { len: u32 },
     /// The flash refused a read.
     ReadFailed,
+    /// The flash refused to write a trial or confirm mark.
+    WriteFailed,
     /// The image's CRC-32C differs from the header's.
     ImageCrc { stored: u32, computed: u32 },
 }
@@ -158,7 +233,7 @@ impl Geometry {
         let half = capacity / 2;
         let slot = half.checked_sub(half % erase_size.max(1))?;
         let slot_size = u32::try_from(slot).ok()?;
-        (slot_size > IMAGE_OFFSET).then_some(Geometry { slot_size })
+        (slot_size > IMAGE_OFFSET + TRAILER_BYTES).then_some(Geometry { slot_size })
     }
 
     pub fn base(&self, slot: SlotId) -> u32 {
@@ -166,15 +241,16 @@ impl Geometry {
         slot.index() * self.slot_size
     }
 
-    /// Largest image a slot holds.
+    /// Largest image a slot holds (with its trailer).
     pub fn max_image(&self) -> u32 {
-        self.slot_size - IMAGE_OFFSET
+        self.slot_size - IMAGE_OFFSET - TRAILER_BYTES
     }
 
-    /// End of the erase needed for an image of `len` bytes (relative to the slot base).
+    /// End of the erase needed for an image of `len` bytes and its trailer (relative to
+    /// the slot base).
     pub fn erase_len(&self, len: u32, erase_size: usize) -> u32 {
         let erase = u32::try_from(erase_size).unwrap_or(u32::MAX).max(1);
-        let need = IMAGE_OFFSET.saturating_add(len);
+        let need = trailer_offset(len.min(self.max_image())) + TRAILER_BYTES;
         need.div_ceil(erase)
             .saturating_mul(erase)
             .min(self.slot_size)

@@ -344,6 +344,10 @@ where
         let Some(geometry) = self.geometry else {
             return self.refuse((AbortReason::SizeTooLarge, DETAIL_NONE, 0), now_us);
         };
+        if self.trial.is_some() {
+            // The inactive slot holds the only confirmed model.
+            return self.refuse((AbortReason::Busy, DETAIL_NONE, 0), now_us);
+        }
         let slot = self.inactive_slot();
         let base = geometry.base(slot);
         let end = base + geometry.erase_len(b.size, F::ERASE_SIZE);
@@ -566,7 +570,7 @@ where
         if size > max {
             return Err(refusal((AbortReason::SizeTooLarge, DETAIL_NONE, max)));
         }
-        if self.transfer.receiving() {
+        if self.transfer.receiving() || self.trial.is_some() {
             return Err(refusal((AbortReason::Busy, DETAIL_NONE, 0)));
         }
         let Some(geometry) = self.geometry else {
@@ -595,7 +599,7 @@ where
             self.flash.write(base + at, bytes).map_err(|_| failed(at))?;
             at += chunk.len() as u32;
         }
-        self.verify_and_commit(slot, size, None, Switch::Now)
+        self.verify_and_commit(slot, size, None, Switch::Confirmed)
             .map_err(refusal)?;
         Ok(slot.wire())
     }
@@ -657,12 +661,38 @@ where
             });
             return Ok(computed);
         }
-        match self.activate_committed(committed) {
-            Ok(()) => Ok(computed),
+        let result = match switch {
+            // The board's own model: trusted as the firmware is, confirmed at once.
+            Switch::Confirmed => self.write_marks(committed, true),
+            // Nothing runs yet: the new model starts on trial now.
+            Switch::WhenSafe => self.write_marks(committed, false),
+        }
+        .and_then(|()| self.activate_committed(committed));
+        match result {
+            Ok(()) => {
+                if switch == Switch::WhenSafe {
+                    self.start_trial(self.last_tick_us);
+                    self.boot.set(slot, SlotStatus::Trial { seq });
+                }
+                Ok(computed)
+            }
             Err(SlotStatus::ModelInvalid(e)) => Err((AbortReason::ModelInvalid, e.code(), 0)),
             Err(SlotStatus::Incompatible(i)) => Err((AbortReason::Incompatible, i.code(), 0)),
-            Err(_) => Err(failed(IMAGE_OFFSET)),
+            Err(_) => Err(failed(slots::trailer_offset(size))),
         }
+    }
+
+    /// The trial mark, and the confirm mark too when `confirmed`.
+    fn write_marks(&mut self, c: Committed, confirmed: bool) -> Result<(), SlotStatus> {
+        let geometry = self
+            .geometry
+            .ok_or(SlotStatus::Invalid(slots::SlotError::WriteFailed))?;
+        let len = u32::try_from(c.len).unwrap_or(u32::MAX);
+        let mut marks = [false, confirmed].into_iter().take(1 + usize::from(confirmed));
+        marks.try_for_each(|confirm| {
+            slots::write_mark(&mut self.flash, &geometry, c.slot, len, confirm)
+                .map_err(SlotStatus::Invalid)
+        })
     }
 
     /// Makes the committed image in the buffer the running model, and says so in the boot
@@ -691,29 +721,43 @@ where
         };
         let quiet = u64::from(safety::SWITCH_QUIET_MS) * 1000;
         let safe = self.faults.is_empty() && now_us.saturating_sub(self.last_contact_us) >= quiet;
-        if !safe {
-            let every = u64::from(safety::UPDATE_PENDING_REPORT_MS) * 1000;
-            if p.reported_us.is_none_or(|t| now_us.saturating_sub(t) >= every) {
-                p.reported_us = Some(now_us);
-                let slot = p.committed.slot.wire().to_u8();
-                self.fault_frame(FaultReason::UpdatePending, slot, 0);
-            }
+        let every = u64::from(safety::UPDATE_PENDING_REPORT_MS) * 1000;
+        // Reported at least once, so the switch is never in the poll that stored the image
+        // (that poll's flash work is long enough).
+        let first = p.reported_us.is_none();
+        if first || (!safe && p.reported_us.is_some_and(|t| now_us.saturating_sub(t) >= every)) {
+            p.reported_us = Some(now_us);
+            let slot = p.committed.slot.wire().to_u8();
+            self.fault_frame(FaultReason::UpdatePending, slot, 0);
+        }
+        let Some(p) = self.pending.as_ref() else {
+            return;
+        };
+        let committed = p.committed;
+        if first || !safe {
             return;
         }
-        let committed = p.committed;
         self.pending = None;
-        // Verified before it was committed, so this cannot fail short of a bug; if it does,
-        // the running model stays and the boot report names the reason.
-        let _ = self.activate_committed(committed);
+        // The trial mark first, so that a reset from here on reverts. Verified before it was
+        // committed, so activation cannot fail short of a bug; if anything fails, the
+        // running model stays and the boot report names the reason.
+        if let Err(status) = self.write_marks(committed, false) {
+            return self.boot.set(committed.slot, status);
+        }
+        if self.activate_committed(committed).is_ok() {
+            self.start_trial(now_us);
+            self.boot.set(committed.slot, SlotStatus::Trial { seq: committed.seq });
+        }
     }
 }
 
 /// When a verified update becomes the running model.
 #[derive(Clone, Copy, PartialEq, Eq)]
 enum Switch {
-    /// At once: no model runs yet, or the board installs its built-in model.
-    Now,
-    /// At the next safe moment ([`Controller::switch_when_safe`]).
+    /// At once, confirmed: the board installs its built-in model.
+    Confirmed,
+    /// On trial, at the next safe moment ([`Controller::switch_when_safe`]), or at once
+    /// if no model runs.
     WhenSafe,
 }
 

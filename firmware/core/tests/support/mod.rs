@@ -297,13 +297,13 @@ pub fn remote(id: u16, dlc: usize) -> RawFrame {
     RawFrame::new_remote(embedded_can::StandardId::new(id).unwrap(), dlc).unwrap()
 }
 
-/// Writes a committed slot in the documented format (slots.rs) by hand: header at 0,
-/// commit mark at 32, image at 64.
+/// Writes a committed and confirmed slot in the documented format (slots.rs) by hand:
+/// header at 0, commit mark at 32, image at 64, then the trial and confirm marks.
 pub fn write_slot_raw(flash: &mut Flash, slot_base: usize, seq: u32, image: &[u8]) {
     use myogrip_shared::protocol::image_crc32;
     let cells = flash.contents_mut();
     let mut header = [0xFFu8; 32];
-    header[0..4].copy_from_slice(b"MGS1");
+    header[0..4].copy_from_slice(b"MGS2");
     header[4..8].copy_from_slice(&seq.to_le_bytes());
     header[8..12].copy_from_slice(&(image.len() as u32).to_le_bytes());
     header[12..16].copy_from_slice(&image_crc32(image).to_le_bytes());
@@ -312,17 +312,37 @@ pub fn write_slot_raw(flash: &mut Flash, slot_base: usize, seq: u32, image: &[u8
     cells[slot_base..slot_base + 32].copy_from_slice(&header);
     cells[slot_base + 32..slot_base + 36].copy_from_slice(b"COMT");
     cells[slot_base + 64..slot_base + 64 + image.len()].copy_from_slice(image);
+    write_slot_marks(flash, slot_base, image.len(), true, true);
 }
 
-/// Runs the device from `now` for 1.5 s with a hand that touches nothing and healthy EMG:
-/// long enough for a stored update to find its safe moment
-/// (`safety::SWITCH_QUIET_MS` without contact and no fault). Returns the time after it.
-pub fn run_idle(dev: &mut Device, now: u64) -> u64 {
+/// Writes a slot's trial and / or confirm mark by hand (the trailer after the image,
+/// rounded up to 32 bytes).
+pub fn write_slot_marks(flash: &mut Flash, slot_base: usize, len: usize, tried: bool, confirmed: bool) {
+    let at = slot_base + 64 + len.div_ceil(32) * 32;
+    let cells = flash.contents_mut();
+    if tried {
+        cells[at..at + 4].copy_from_slice(b"TRYD");
+    }
+    if confirmed {
+        cells[at + 32..at + 36].copy_from_slice(b"CONF");
+    }
+}
+
+/// Runs the device from `now` for `ms` with a hand that touches nothing and healthy EMG
+/// (1.5 s: long enough for a stored update to find its safe moment,
+/// `safety::SWITCH_QUIET_MS` without contact and no fault). Returns the time after it and
+/// what the device sent.
+pub fn run_quiet(dev: &mut Device, now: u64, ms: u64) -> (u64, Vec<(u64, Message)>) {
     let mut first = (u128::from(now) * u128::from(RATE_MHZ) / 1_000_000_000) as u64 + 1;
     while sample_time_us(first) <= now {
         first += 1;
     }
-    let count = 4_002;
-    run(dev, &mut Hand::default(), first, count, noise(99, 600));
-    sample_time_us(first + count - 1)
+    let count = ms * u64::from(RATE_MHZ) / 1_000_000;
+    let log = run(dev, &mut Hand::default(), first, count, noise(99, 600));
+    (sample_time_us(first + count - 1), log)
+}
+
+/// [`run_quiet`] for 1.5 s: a stored update switches in (and starts its trial).
+pub fn run_idle(dev: &mut Device, now: u64) -> u64 {
+    run_quiet(dev, now, 1_500).0
 }
