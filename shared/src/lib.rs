@@ -16,12 +16,13 @@
 //! tick: `BUDGETS` in xtask/src/fw/bench.rs, checked by `cargo xtask fw bench`) need a
 //! faster form of a formula, the fast form and a plainer reference are both kept, and a test
 //! proves them bit for bit equal. Shared tests run under `cargo test -p myogrip-shared`; the
-//! firmware's run on the target under QEMU (`cargo xtask fw test`, binary `qemu_vectors`).
+//! firmware's run on the target under QEMU (`cargo xtask fw test`, suite `vectors`:
+//! firmware/images/tests/vectors.rs).
 //!
 //! | fast path | reference | where | equivalence test |
 //! | --- | --- | --- | --- |
-//! | `DspLayer`: one `asm!` block per layer (`LDM` + `SMLALD`, the 32-bit tanh) | [`PortableLayer`](network::PortableLayer) | firmware/core/src/kernels/cortex_m4.rs; network/fixed_net.rs | `dsp_layer_equals_portable_layer` (firmware/images/src/bin/qemu_vectors.rs) |
-//! | `limit_targets`: Eq. 19, rate limit and clamp two joints at a time in `asm!` | [`limits::limited_targets`] | firmware/core/src/kernels/cortex_m4.rs; limits.rs | `dsp_targets_equal_shared_targets` (firmware/images/src/bin/qemu_vectors.rs) |
+//! | `DspLayer`: one `asm!` block per layer (`LDM` + `SMLALD`, the 32-bit tanh) | [`PortableLayer`](network::PortableLayer) | firmware/core/src/kernels/cortex_m4.rs; network/fixed_net.rs | `dsp_layer_equals_portable_layer` (firmware/images/tests/vectors.rs) |
+//! | `limit_targets`: Eq. 19, rate limit and clamp two joints at a time in `asm!` | [`limits::limited_targets`] | firmware/core/src/kernels/cortex_m4.rs; limits.rs | `dsp_targets_equal_shared_targets` (firmware/images/tests/vectors.rs) |
 //! | [`FeatureScaler`](emg::FeatureScaler): [`ClampedMultiplier`](emg::ClampedMultiplier), high word and no 64-bit shift | [`FrameScaler::feature`](emg::FrameScaler::feature): [`Multiplier::apply`](emg::Multiplier::apply), then the clamp | emg/iemg.rs | `feature_scaler_equals_frame_scaler`, `clamped_multiplier_equals_apply_then_min` (emg/iemg.rs) |
 //! | tanh word path `tanh_act_word` (32-bit, shifts [`WORD_PATH_SHIFTS`](network::WORD_PATH_SHIFTS)) | tanh wide path `tanh_act_wide` (64-bit, any shift) | network/tanh.rs | `word_path_equals_wide_path` (network/tanh.rs) |
 //! | high-pass kernel `HighpassTaps::step` (high word of 4× the accumulator) | `reference_step`, a test function (`i64` accumulator, rounding shift by 30, `i64` clamp) | emg/highpass.rs | `kernel_equals_the_reference_formula_on_random_and_extreme_states`, `kernel_equals_the_reference_formula_for_every_input_sum`, `streams_equal_the_reference_formula` (emg/highpass.rs) |

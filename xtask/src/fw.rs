@@ -6,10 +6,11 @@
 //!   workspace (`firmware/`: its `.cargo/config.toml` has the target, linker scripts and
 //!   flags, its `Cargo.toml` the release profile) with rustup's pinned toolchain if it has
 //!   the thumb target, else Debian's Rust and `-Zbuild-std=core` ([`Toolchain`]).
-//! - `fw test`: builds the QEMU board in release and runs each test binary under QEMU with
-//!   a hard timeout; defmt over semihosting is decoded with `defmt-print`. Each binary
-//!   prints `suite NAME: N tests`, a line per test and a closing count; a test without a
-//!   line (a crash or a hang) counts as failed. Ends with `N passed, N failed`.
+//! - `fw test`: builds the QEMU board's binaries and its test targets
+//!   (`firmware/images/tests/*.rs`, defmt-test suites) in release and runs each suite under
+//!   QEMU with a hard timeout; defmt over semihosting is decoded with `defmt-print` and read
+//!   by [`suite::parse`]. Prints each suite's counts and its failed test with the message,
+//!   and ends with `N passed, N failed`.
 //! - `fw bench`: see [`bench`].
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
@@ -18,9 +19,10 @@ use std::time::{Duration, Instant};
 use anyhow::{Context, Result, bail};
 
 use crate::toolchain::{TARGET, Toolchain, firmware_dir};
-use crate::{setup, sh};
+use crate::{setup, sh, size};
 
 mod bench;
+mod suite;
 
 const USAGE: &str = "\
 usage: cargo xtask fw <command>
@@ -58,15 +60,12 @@ pub const BOARDS: &[Board] = &[
     },
 ];
 
-/// The QEMU board's test binaries, each one QEMU run, with extra QEMU arguments: the
-/// firmware image keeps time with SysTick, deterministic when virtual time follows
-/// executed instructions (`-icount`, 2^4 ns each: a 62.5 MIPS core).
-const TEST_BINS: &[(&str, &[&str])] = &[
-    ("qemu_vectors", &[]),
-    ("qemu_model", &[]),
-    ("qemu_transfer", &[]),
-    ("qemu", &["-icount", "shift=4"]),
-];
+/// Extra QEMU arguments of a test suite (by its test target's name; the others need
+/// none): the firmware image keeps time with SysTick, deterministic when virtual time
+/// follows executed instructions (`-icount`, 2^4 ns each: a 62.5 MIPS core).
+const SUITE_QEMU_ARGS: &[(&str, &[&str])] = &[("image", &["-icount", "shift=4"])];
+/// The symbol in which defmt-test stores a suite's number of tests.
+const TEST_COUNT_SYMBOL: &str = "DEFMT_TEST_COUNT";
 /// Wall-clock limit of one QEMU run; the slowest suite takes a few seconds.
 const RUN_TIMEOUT: Duration = Duration::from_secs(60);
 /// Where `core` is built from source: the compiler's runtime (soft-float f64 for the filter
@@ -126,6 +125,32 @@ pub fn target_dir() -> PathBuf {
 
 /// Builds every binary of `board`; returns the folder holding the ELF files.
 pub fn build(board: &Board, release: bool) -> Result<PathBuf> {
+    sh::run(&mut build_command(board, release)?)?;
+    Ok(profile_dir(release))
+}
+
+/// Builds every binary and test target of `board` in release; returns the folder of the
+/// binaries and each test target's name and ELF, sorted by name.
+pub fn build_tests(board: &Board) -> Result<(PathBuf, Vec<(String, PathBuf)>)> {
+    let mut cmd = build_command(board, true)?;
+    // Cargo names the test ELFs (hashed, in deps/) only in its JSON messages.
+    cmd.args(["--tests", "--message-format=json-render-diagnostics"]);
+    let messages = sh::stdout_of(&mut cmd)?;
+    let mut tests = test_executables(&messages)?;
+    tests.sort();
+    if tests.is_empty() {
+        bail!("board `{}` has no test targets", board.name);
+    }
+    Ok((profile_dir(true), tests))
+}
+
+fn profile_dir(release: bool) -> PathBuf {
+    let profile = if release { "release" } else { "debug" };
+    target_dir().join(TARGET).join(profile)
+}
+
+/// `cargo build` of every binary of `board` (callers add targets and flags).
+fn build_command(board: &Board, release: bool) -> Result<Command> {
     let manifest_path = firmware_dir().join("images/Cargo.toml");
     let manifest = std::fs::read_to_string(&manifest_path)
         .with_context(|| format!("reading {}", manifest_path.display()))?;
@@ -156,9 +181,26 @@ pub fn build(board: &Board, release: bool) -> Result<PathBuf> {
             board.release_opt_level
         ));
     }
-    sh::run(&mut cmd)?;
-    let profile = if release { "release" } else { "debug" };
-    Ok(target_dir().join(TARGET).join(profile))
+    Ok(cmd)
+}
+
+/// The test targets' (name, ELF) in cargo's JSON messages.
+fn test_executables(messages: &str) -> Result<Vec<(String, PathBuf)>> {
+    let mut tests = Vec::new();
+    for line in messages.lines().filter(|l| l.starts_with('{')) {
+        let message: serde_json::Value = serde_json::from_str(line)
+            .with_context(|| format!("reading cargo's message {line}"))?;
+        let is_test = message["reason"] == "compiler-artifact"
+            && message["target"]["kind"] == serde_json::json!(["test"]);
+        if let (true, Some(name), Some(elf)) = (
+            is_test,
+            message["target"]["name"].as_str(),
+            message["executable"].as_str(),
+        ) {
+            tests.push((name.to_owned(), PathBuf::from(elf)));
+        }
+    }
+    Ok(tests)
 }
 
 /// A rustflag (added to firmware/.cargo/config.toml's) that names the files outside
@@ -238,98 +280,48 @@ pub fn decode_defmt(elf: &Path, stream: &[u8]) -> Result<String> {
     Ok(text)
 }
 
-/// What one test binary reported.
-#[derive(Debug, Default, PartialEq, Eq)]
-pub struct SuiteResult {
-    pub passed: usize,
-    pub failed: usize,
-    /// Why the count was completed by the runner (crash, timeout, missing lines).
-    pub problem: Option<String>,
-}
-
-/// Counts a suite's lines (see the module docs); `code` is QEMU's exit code.
-pub fn count_suite(log: &str, code: Option<i32>) -> SuiteResult {
-    let mut announced = None;
-    let (mut passed, mut failed) = (0usize, 0usize);
-    let mut closed = None;
-    for line in log.lines().map(str::trim) {
-        if let Some(rest) = line.strip_prefix("suite ") {
-            if let Some(n) = rest
-                .strip_suffix(" tests")
-                .and_then(|r| r.rsplit(' ').next())
-            {
-                announced = n.parse::<usize>().ok();
-            } else if let Some((_, counts)) = rest.split_once(": ") {
-                closed = parse_counts(counts);
-            }
-        } else if line.starts_with("test ") && line.ends_with(" ... ok") {
-            passed += 1;
-        } else if line.starts_with("test ") && line.contains(" ... FAILED") {
-            failed += 1;
-        }
-    }
-    let reported = passed + failed;
-    let problem = match (announced, code) {
-        (None, _) => Some("no `suite` line: the binary never started its tests".to_owned()),
-        (_, None) => Some("killed by the timeout".to_owned()),
-        (Some(n), Some(c)) if reported != n => Some(format!(
-            "exit code {c} after {reported} of {n} tests reported (crash or panic)"
-        )),
-        (Some(_), Some(c)) if closed != Some((passed, failed)) => Some(format!(
-            "exit code {c}: the closing count does not match the test lines"
-        )),
-        (Some(_), Some(c)) if (c == 0) != (failed == 0) => {
-            Some(format!("exit code {c} contradicts {failed} failed"))
-        }
-        _ => None,
-    };
-    if problem.is_some() {
-        // Every test without a line failed; a binary that reported nothing counts once.
-        let missing = announced.map_or(1, |n| n.saturating_sub(reported).max(1));
-        failed += missing;
-    }
-    SuiteResult {
-        passed,
-        failed,
-        problem,
-    }
-}
-
-/// `P passed, F failed` → (P, F).
-fn parse_counts(text: &str) -> Option<(usize, usize)> {
-    let (p, f) = text.split_once(" passed, ")?;
-    let f = f.strip_suffix(" failed")?;
-    Some((p.trim().parse().ok()?, f.trim().parse().ok()?))
-}
-
 fn test() -> Result<()> {
     let started = Instant::now();
-    let dir = build(board("qemu")?, true)?;
+    let (_, suites) = build_tests(board("qemu")?)?;
     let (mut passed, mut failed) = (0, 0);
-    for (bin, extra) in TEST_BINS {
-        let elf = dir.join(bin);
-        let run = run_qemu(&elf, extra, RUN_TIMEOUT)?;
-        let log = decode_defmt(&elf, &run.stream)?;
+    let mut failures = Vec::new();
+    for (name, elf) in &suites {
+        let extra = SUITE_QEMU_ARGS
+            .iter()
+            .find(|(suite, _)| suite == name)
+            .map_or(&[][..], |(_, args)| *args);
+        let run = run_qemu(elf, extra, RUN_TIMEOUT)?;
+        let log = decode_defmt(elf, &run.stream)?;
+        let count = size::symbol_u32(elf, TEST_COUNT_SYMBOL)?.map(|n| n as usize);
+        let suite = suite::parse(&log, run.code, count);
         println!(
-            "--- {bin} (exit {}, {:.2} s)",
+            "--- {name} (exit {}, {:.2} s)",
             run.code.map_or("timeout".to_owned(), |c| c.to_string()),
             run.elapsed.as_secs_f64()
         );
         for line in log.lines() {
             println!("  {}", line.trim_end());
         }
-        let result = count_suite(&log, run.code);
-        if let Some(problem) = &result.problem {
-            println!("  {bin}: {problem}");
+        println!(
+            "suite {name}: {} passed, {} failed",
+            suite.passed,
+            suite.failed()
+        );
+        if let Some(failure) = &suite.failure {
+            println!("  FAILED {name}: {failure}");
+            failures.push(format!("{name}: {failure}"));
         }
-        passed += result.passed;
-        failed += result.failed;
+        passed += suite.passed;
+        failed += suite.failed();
     }
     println!(
-        "fw test: {} binaries in {:.1} s",
-        TEST_BINS.len(),
+        "fw test: {} suites in {:.1} s",
+        suites.len(),
         started.elapsed().as_secs_f64()
     );
+    for failure in &failures {
+        println!("FAILED {failure}");
+    }
     println!("{passed} passed, {failed} failed");
     if failed > 0 {
         bail!("{failed} on-target tests failed");
@@ -341,47 +333,23 @@ fn test() -> Result<()> {
 mod tests {
     use super::*;
 
-    const GOOD: &str =
-        "suite s: 2 tests\ntest a ... ok\n ERROR x\ntest b ... ok\nsuite s: 2 passed, 0 failed\n";
-
     #[test]
-    fn a_clean_suite_counts_its_lines() {
-        let r = count_suite(GOOD, Some(0));
-        assert_eq!((r.passed, r.failed, r.problem), (2, 0, None));
-    }
-
-    #[test]
-    fn a_failed_test_counts_once() {
-        let log = "suite s: 2 tests\ntest a ... FAILED (x.rs:1)\ntest b ... ok\nsuite s: 1 passed, 1 failed\n";
-        let r = count_suite(log, Some(1));
-        assert_eq!((r.passed, r.failed, r.problem), (1, 1, None));
-    }
-
-    #[test]
-    fn a_crash_fails_every_unreported_test() {
-        let log = "suite s: 3 tests\ntest a ... ok\n ERROR panic: boom\n";
-        let r = count_suite(log, Some(0x7E));
-        assert_eq!((r.passed, r.failed), (1, 2));
-        assert!(r.problem.is_some());
-    }
-
-    #[test]
-    fn a_timeout_fails_even_when_every_line_was_printed() {
-        let r = count_suite(GOOD, None);
-        assert_eq!((r.passed, r.failed), (2, 1));
-        assert!(r.problem.unwrap().contains("timeout"));
-    }
-
-    #[test]
-    fn a_silent_binary_counts_as_one_failure() {
-        let r = count_suite("garbage\n", Some(0));
-        assert_eq!((r.passed, r.failed), (0, 1));
-    }
-
-    #[test]
-    fn an_exit_code_contradicting_the_lines_is_a_failure() {
-        let r = count_suite(GOOD, Some(1));
-        assert_eq!(r.failed, 1);
+    fn test_elfs_are_read_from_cargos_messages() {
+        let messages = concat!(
+            r#"{"reason":"compiler-artifact","target":{"kind":["bin"],"name":"qemu"},"executable":"/t/qemu"}"#,
+            "\n",
+            r#"{"reason":"compiler-artifact","target":{"kind":["test"],"name":"model"},"executable":"/t/deps/model-1a2b"}"#,
+            "\n",
+            r#"{"reason":"compiler-artifact","target":{"kind":["lib"],"name":"defmt"},"executable":null}"#,
+            "\n",
+            r#"{"reason":"build-finished","success":true}"#,
+            "\n",
+        );
+        let tests = test_executables(messages).unwrap();
+        assert_eq!(
+            tests,
+            [("model".to_owned(), PathBuf::from("/t/deps/model-1a2b"))]
+        );
     }
 
     #[test]

@@ -83,3 +83,23 @@ pub fn symbol_address(path: &Path, name: &str) -> Result<Option<u64>> {
         .find(|s| s.name() == Ok(name))
         .map(|s| s.address() & !1))
 }
+
+/// The value of the 4-byte little-endian static `name` (a `usize` or `u32` on the MCU), if
+/// the ELF has it: defmt-test's `DEFMT_TEST_COUNT`, the number of tests in a suite.
+pub fn symbol_u32(path: &Path, name: &str) -> Result<Option<u32>> {
+    use object::ObjectSymbol;
+    let data = std::fs::read(path).with_context(|| format!("reading {}", path.display()))?;
+    let file =
+        object::File::parse(&*data).with_context(|| format!("parsing {}", path.display()))?;
+    let Some(symbol) = file.symbols().find(|s| s.name() == Ok(name)) else {
+        return Ok(None);
+    };
+    let Some(index) = symbol.section_index() else {
+        return Ok(None);
+    };
+    let bytes = file
+        .section_by_index(index)?
+        .data_range(symbol.address(), 4)?
+        .with_context(|| format!("{name} lies outside its section"))?;
+    Ok(Some(u32::from_le_bytes(bytes.try_into()?)))
+}

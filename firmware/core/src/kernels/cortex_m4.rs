@@ -22,7 +22,7 @@
 //!
 //! The sums are exact i64 (`|Σ| < 2^40`, shared's `neuron`), so the order of the terms
 //! cannot change a bit; the on-target test `dsp_layer_equals_portable_layer`
-//! (qemu_vectors) checks every group count and shift against [`PortableLayer`].
+//! (firmware/images/tests/vectors.rs) checks every group count and shift against [`PortableLayer`].
 //!
 //! Elsewhere (the host; other shifts; rows of more than [`UNROLLED`] groups, which shared
 //! never makes; buffers off a word boundary, which `LDM` cannot read) it is
@@ -46,7 +46,7 @@
 //!   the previous and the Eq. 19 target, both i16);
 //! - the joint clamp: `SSUB16` + `SEL` against the pair's bounds.
 //!
-//! The on-target test `dsp_targets_equal_shared_targets` (qemu_vectors) checks every output
+//! The on-target test `dsp_targets_equal_shared_targets` (firmware/images/tests/vectors.rs) checks every output
 //! value on every joint against shared's.
 
 use myogrip_shared::joints::JOINT_COUNT;

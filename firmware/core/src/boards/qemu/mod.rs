@@ -7,12 +7,13 @@
 //! accurate under `-icount`). The simulated ports are the controller's own
 //! (`controller::sim`), so host tests and on-target tests drive the same parts. Logs are defmt over semihosting, decoded on the host by
 //! `defmt-print`; results leave as semihosting exit codes ([`exit`]). A HardFault or a
-//! panic exits with a failure code, so a crash never hangs the runner.
+//! panic (a failed assertion of an on-target test, core's or defmt's) exits with a failure
+//! code, so a crash never hangs the runner.
 pub mod adc;
 pub mod clock;
 pub mod csv;
 pub mod hand;
-pub mod harness;
+pub mod image;
 pub mod stack;
 
 use defmt_semihosting as _;
@@ -96,6 +97,13 @@ unsafe fn HardFault(frame: &cortex_m_rt::ExceptionFrame) -> ! {
         frame.lr()
     );
     exit(EXIT_HARD_FAULT)
+}
+
+/// `defmt::panic!` and defmt's failed assertions have logged their message already: exit
+/// (defmt's default would call `core::panic!` and print a place inside defmt).
+#[defmt::panic_handler]
+fn defmt_panic() -> ! {
+    exit(EXIT_PANIC)
 }
 
 /// Prints the panic's place and, when it is a plain string, its message: formatting the

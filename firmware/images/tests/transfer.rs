@@ -1,0 +1,369 @@
+//! On-target test: the controller's model transfer into the inactive A/B slot on
+//! Cortex-M4F, with injected faults — lost, duplicated, reordered and corrupt segments,
+//! refused images, a flasher abort, a power cut at every flash operation and at frames of
+//! the transfer — plus boot without a model. The flasher is `controller::sim::flasher`
+//! (`shared`'s go-back-N `Sender` with fault injection), the one the host tests use.
+#![no_std]
+#![no_main]
+
+use myogrip_firmware::boards::qemu::{QemuController, QemuFlash, boot};
+use myogrip_firmware::controller::safety::OPEN_POSTURE_CDEG;
+use myogrip_firmware::controller::sim::flasher::{Flasher, Outcome as Transfer, Seg};
+use myogrip_firmware::controller::{Incompatibility, SlotStatus};
+use myogrip_shared::model::{Model, ModelError, TimeBase};
+use myogrip_shared::network::{QuantWeights, Topology};
+use myogrip_shared::protocol::{
+    AbortReason, FaultReason, Message, ModelSlot, NodeState, decode, image_crc32,
+};
+
+const VECTOR_MODEL: &[u8] = include_bytes!("../../../shared/vectors/model.myogrip");
+/// Room for a default-topology model file (3472 bytes with 3 channels).
+const IMAGE: usize = 4096;
+
+#[defmt_test::tests]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn no_model_at_boot_is_a_fault_with_the_hand_open() {
+        let mut dev = boot(QemuFlash::new(), 0);
+        defmt::assert_eq!(dev.state(), NodeState::Fault);
+        defmt::assert_eq!(dev.active_slot(), ModelSlot::None);
+        let (mut no_model_reported, mut targets) = (false, [0i16; 16]);
+        let mut groups = 0;
+        for n in 1..=200u64 {
+            let now = n * 1_000_000_000 / 2_667_683;
+            dev.on_sample(&[0, 0, 0], now);
+            dev.poll(now);
+            while let Some(frame) = dev.bus_mut().pop_sent() {
+                match defmt::unwrap!(decode(&frame)) {
+                    Message::ControllerFault(f) => {
+                        no_model_reported |= f.reason == FaultReason::NoModel;
+                    }
+                    Message::JointTargets(a) => {
+                        a.write_into(&mut targets);
+                        groups += 1;
+                    }
+                    _ => {}
+                }
+            }
+        }
+        defmt::assert!(no_model_reported, "no NoModel fault frame");
+        defmt::assert_eq!(dev.state(), NodeState::Fault);
+        defmt::assert!(groups >= 4, "no joint targets sent without a model");
+        // Rate-limited toward the open posture, from the open posture: exactly it.
+        defmt::assert_eq!(targets, OPEN_POSTURE_CDEG);
+    }
+
+    #[test]
+    fn a_transfer_activates_the_new_model_now_and_after_reboot() {
+        let new = make_model(1, |_| {});
+        let (dev, outcome) = transfer(new.as_slice(), |_, _| Seg::Send);
+        defmt::assert_eq!(outcome, Transfer::Complete { crc: new.crc() });
+        defmt::assert_eq!(dev.active_slot(), ModelSlot::B);
+        defmt::assert_eq!(dev.active_model_crc(), new.crc());
+        defmt::assert_eq!(dev.flash().double_writes(), 0);
+        let dev = reboot(dev);
+        defmt::assert_eq!(dev.active_slot(), ModelSlot::B);
+        defmt::assert_eq!(dev.active_model_crc(), new.crc());
+        defmt::assert_eq!(dev.boot_report().a, SlotStatus::Standby { seq: 1 });
+        defmt::assert_eq!(dev.boot_report().b, SlotStatus::Active { seq: 2 });
+    }
+
+    #[test]
+    fn lost_segments_are_resent() {
+        let new = make_model(2, |_| {});
+        let (dev, outcome) = transfer(new.as_slice(), |seq, attempt| {
+            if (seq % 7 == 3 || seq % 16 == 15) && attempt == 0 {
+                Seg::Drop
+            } else {
+                Seg::Send
+            }
+        });
+        defmt::assert_eq!(outcome, Transfer::Complete { crc: new.crc() });
+        defmt::assert_eq!(dev.active_model_crc(), new.crc());
+        defmt::assert!(dev.counters().segments_gap > 0);
+    }
+
+    #[test]
+    fn duplicated_segments_are_ignored() {
+        let new = make_model(3, |_| {});
+        let (dev, outcome) = transfer(new.as_slice(), |seq, _| {
+            if seq % 5 == 0 {
+                Seg::Duplicate
+            } else {
+                Seg::Send
+            }
+        });
+        defmt::assert_eq!(outcome, Transfer::Complete { crc: new.crc() });
+        defmt::assert_eq!(dev.active_model_crc(), new.crc());
+        defmt::assert!(dev.counters().segments_duplicate > 0);
+        defmt::assert_eq!(dev.flash().double_writes(), 0);
+    }
+
+    #[test]
+    fn reordered_segments_are_recovered() {
+        let new = make_model(4, |_| {});
+        let (dev, outcome) = transfer(new.as_slice(), |seq, attempt| {
+            if seq % 9 == 2 && attempt == 0 {
+                Seg::Swap
+            } else {
+                Seg::Send
+            }
+        });
+        defmt::assert_eq!(outcome, Transfer::Complete { crc: new.crc() });
+        defmt::assert_eq!(dev.active_model_crc(), new.crc());
+        defmt::assert!(dev.counters().segments_gap > 0);
+    }
+
+    #[test]
+    fn a_corrupt_segment_aborts_and_the_old_model_runs_on() {
+        let new = make_model(5, |_| {});
+        let (dev, outcome) = transfer(new.as_slice(), |seq, _| {
+            if seq == 40 { Seg::Corrupt } else { Seg::Send }
+        });
+        let mut corrupt = Image {
+            bytes: new.bytes,
+            len: new.len,
+        };
+        corrupt.bytes[240] ^= 0x5A; // segment 40's first byte
+        let Transfer::Aborted(abort) = outcome else {
+            defmt::panic!("expected an abort, got {}", outcome);
+        };
+        defmt::assert_eq!(abort.reason, AbortReason::CrcMismatch);
+        defmt::assert_eq!(abort.value, corrupt.crc());
+        defmt::assert_eq!(dev.active_model_crc(), image_crc32(VECTOR_MODEL));
+        defmt::assert!(dev.state() != NodeState::Updating);
+        defmt::assert_eq!(reboot(dev).active_model_crc(), image_crc32(VECTOR_MODEL));
+    }
+
+    #[test]
+    fn a_paper_time_base_model_is_refused() {
+        let paper = make_model(6, |m| m.time_base = TimeBase::Paper);
+        defmt::assert_eq!(
+            defmt::unwrap!(Model::decode(paper.as_slice())).time_base,
+            TimeBase::Paper
+        );
+        expect_refused(
+            paper.as_slice(),
+            AbortReason::Incompatible,
+            Incompatibility::PaperTimeBase.code(),
+        )
+    }
+
+    #[test]
+    fn a_corrupt_model_file_is_refused() {
+        // The transfer is intact (its CRC-32C is the corrupt file's); the file's own CRC is not.
+        let mut bad = make_model(7, |_| {});
+        bad.bytes[bad.len - 1] ^= 1;
+        let code = ModelError::CrcMismatch {
+            stored: 0,
+            computed: 0,
+        }
+        .code();
+        expect_refused(bad.as_slice(), AbortReason::ModelInvalid, code);
+        // A wrong magic is refused from the first window, before End.
+        let mut magic = make_model(8, |_| {});
+        magic.bytes[0] = b'X';
+        let code = ModelError::BadMagic { found: [0; 4] }.code();
+        expect_refused(magic.as_slice(), AbortReason::ModelInvalid, code)
+    }
+
+    #[test]
+    fn a_flasher_abort_keeps_the_old_model() {
+        let new = make_model(9, |_| {});
+        let mut dev = device();
+        let mut now = 0;
+        let mut flasher = Flasher::new(new.as_slice());
+        flasher.abort_at = Some(300);
+        let outcome = flasher.run(&mut dev, &mut now, |_, _| Seg::Send);
+        defmt::assert!(
+            matches!(outcome, Transfer::Aborted(a) if a.reason == AbortReason::Cancelled)
+        );
+        defmt::assert!(dev.state() != NodeState::Updating);
+        defmt::assert_eq!(dev.active_model_crc(), image_crc32(VECTOR_MODEL));
+        // A fresh transfer afterwards still works.
+        let outcome = Flasher::new(new.as_slice()).run(&mut dev, &mut now, |_, _| Seg::Send);
+        defmt::assert_eq!(outcome, Transfer::Complete { crc: new.crc() });
+        defmt::assert_eq!(dev.active_model_crc(), new.crc());
+    }
+
+    #[test]
+    fn power_cut_at_every_flash_operation_keeps_a_valid_model() {
+        let new = make_model(10, |_| {});
+        let ops = {
+            let mut dev = device();
+            let before = dev.flash().ops();
+            let mut now = 0;
+            let outcome = Flasher::new(new.as_slice()).run(&mut dev, &mut now, |_, _| Seg::Send);
+            defmt::assert_eq!(outcome, Transfer::Complete { crc: new.crc() });
+            dev.flash().ops() - before
+        };
+        defmt::assert!(ops > 30, "only {=u32} flash operations", ops);
+        let (mut saw_old, mut saw_new) = (0u32, 0u32);
+        for cut in 0..=ops {
+            let mut dev = device();
+            dev.flash_mut().cut_power_at(cut);
+            let mut now = 0;
+            let outcome = Flasher::new(new.as_slice()).run(&mut dev, &mut now, |_, _| Seg::Send);
+            if cut < ops {
+                defmt::assert!(dev.flash().is_dead(), "cut {=u32}", cut);
+                defmt::assert!(
+                    !matches!(outcome, Transfer::Complete { .. }),
+                    "cut {=u32}",
+                    cut
+                );
+            }
+            defmt::assert_eq!(dev.flash().double_writes(), 0);
+            let dev = reboot(dev);
+            let crc = dev.active_model_crc();
+            defmt::assert!(
+                dev.active_slot() != ModelSlot::None,
+                "cut {=u32}: no model",
+                cut
+            );
+            if crc == new.crc() {
+                saw_new += 1;
+            } else {
+                defmt::assert_eq!((cut, crc), (cut, image_crc32(VECTOR_MODEL)));
+                saw_old += 1;
+            }
+            if cut >= ops {
+                defmt::assert_eq!(crc, new.crc());
+            }
+        }
+        defmt::assert!(
+            saw_old + 1 >= ops && saw_new >= 1,
+            "{=u32} old, {=u32} new",
+            saw_old,
+            saw_new
+        );
+        defmt::info!("{=u32} power cuts, one per flash operation", ops + 1);
+    }
+
+    #[test]
+    fn power_cut_during_the_transfer_keeps_the_old_model() {
+        let new = make_model(11, |_| {});
+        let frames = {
+            let mut dev = device();
+            let mut flasher = Flasher::new(new.as_slice());
+            let mut now = 0;
+            defmt::assert_eq!(
+                flasher.run(&mut dev, &mut now, |_, _| Seg::Send),
+                Transfer::Complete { crc: new.crc() }
+            );
+            flasher.frames_sent
+        };
+        // The power fails after every frame of the transfer in turn.
+        for budget in 0..frames {
+            let mut dev = device();
+            let mut flasher = Flasher::new(new.as_slice());
+            flasher.frame_budget = budget;
+            let mut now = 0;
+            defmt::assert_eq!(
+                (budget, flasher.run(&mut dev, &mut now, |_, _| Seg::Send)),
+                (budget, Transfer::Stopped)
+            );
+            let dev = reboot(dev);
+            defmt::assert_eq!(
+                (budget, dev.active_model_crc()),
+                (budget, image_crc32(VECTOR_MODEL))
+            );
+        }
+        defmt::info!(
+            "{=usize} power cuts, one after each frame of the transfer",
+            frames
+        );
+    }
+}
+
+// ---- models --------------------------------------------------------------------------------
+
+/// A model file in a fixed buffer.
+struct Image {
+    bytes: [u8; IMAGE],
+    len: usize,
+}
+
+impl Image {
+    fn as_slice(&self) -> &[u8] {
+        &self.bytes[..self.len]
+    }
+
+    fn crc(&self) -> u32 {
+        image_crc32(self.as_slice())
+    }
+}
+
+/// A valid default-topology model with seeded weights (SplitMix64), edited by `edit`.
+fn make_model(seed: u64, edit: impl FnOnce(&mut Model<'_>)) -> Image {
+    let topology = Topology::DEFAULT;
+    let mut weights = [0u8; 2 * 1666];
+    defmt::assert_eq!(weights.len(), 2 * topology.param_count());
+    let mut state = seed;
+    for pair in weights.chunks_exact_mut(2) {
+        // Weights in ±2048 at shift 12: ±0.5.
+        let w = (splitmix(&mut state) >> 52) as i16 - 2048;
+        pair.copy_from_slice(&w.to_le_bytes());
+    }
+    let quant = QuantWeights {
+        hidden_shift: 12,
+        output_shift: 12,
+        bytes: &weights,
+    };
+    let mut model = Model::with_defaults(3, quant);
+    edit(&mut model);
+    let mut image = Image {
+        bytes: [0; IMAGE],
+        len: 0,
+    };
+    image.len = defmt::unwrap!(model.encode(&mut image.bytes));
+    image
+}
+
+fn splitmix(state: &mut u64) -> u64 {
+    *state = state.wrapping_add(0x9E37_79B9_7F4A_7C15);
+    let mut z = *state;
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    z ^ (z >> 31)
+}
+
+// ---- the device ------------------------------------------------------------------------------
+
+/// A device running the vectors' model from slot A.
+fn device() -> QemuController {
+    let mut dev = boot(QemuFlash::new(), 0);
+    defmt::assert_eq!(defmt::unwrap!(dev.provision(VECTOR_MODEL)), ModelSlot::A);
+    defmt::assert_eq!(dev.active_model_crc(), image_crc32(VECTOR_MODEL));
+    dev
+}
+
+/// The same flash after a power cycle.
+fn reboot(dev: QemuController) -> QemuController {
+    let (_, flash, _) = dev.into_parts();
+    boot(flash.reboot(), 0)
+}
+
+/// Runs a transfer of `image` with `fault` onto a fresh device; returns both.
+fn transfer(image: &[u8], fault: fn(u16, u32) -> Seg) -> (QemuController, Transfer) {
+    let mut dev = device();
+    let mut now = 0;
+    let outcome = Flasher::new(image).run(&mut dev, &mut now, fault);
+    (dev, outcome)
+}
+
+// ---- tests ---------------------------------------------------------------------------------
+
+/// Transfers `image`; expects an abort with `reason` and `detail` and the old model kept.
+fn expect_refused(image: &[u8], reason: AbortReason, detail: u8) {
+    let (dev, outcome) = transfer(image, |_, _| Seg::Send);
+    let Transfer::Aborted(abort) = outcome else {
+        defmt::panic!("expected an abort, got {}", outcome);
+    };
+    defmt::assert_eq!((abort.reason, abort.detail), (reason, detail));
+    defmt::assert_eq!(dev.active_slot(), ModelSlot::A);
+    defmt::assert_eq!(dev.active_model_crc(), image_crc32(VECTOR_MODEL));
+    defmt::assert!(dev.state() != NodeState::Updating);
+    defmt::assert_eq!(reboot(dev).active_model_crc(), image_crc32(VECTOR_MODEL));
+}
