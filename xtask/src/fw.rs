@@ -302,14 +302,22 @@ fn test() -> Result<()> {
         for line in log.lines() {
             println!("  {}", line.trim_end());
         }
+        let not_run = match &suite.failure {
+            Some(failure) if failure.test.is_some() && suite.failed() > 1 => {
+                format!(" ({} after it did not run)", suite.failed() - 1)
+            }
+            _ => String::new(),
+        };
         println!(
-            "suite {name}: {} passed, {} failed",
+            "suite {name}: {} passed, {} failed{not_run}",
             suite.passed,
             suite.failed()
         );
         if let Some(failure) = &suite.failure {
-            println!("  FAILED {name}: {failure}");
-            failures.push(format!("{name}: {failure}"));
+            // The message's own lines (defmt's diff of the values) indented under it.
+            let failure = format!("{name}: {failure}").replace('\n', "\n    ");
+            println!("  FAILED {failure}");
+            failures.push(failure);
         }
         passed += suite.passed;
         failed += suite.failed();
