@@ -30,8 +30,8 @@ use embedded_can::Frame;
 use myogrip_can::link::{CanLink, LinkError};
 use myogrip_shared::joints::JOINT_COUNT;
 use myogrip_shared::protocol::{
-    self, DETAIL_NONE, Fault, FaultReason, HandHeartbeat, JointAngles, Message, Node,
-    NodeState, PROTOCOL_VERSION, RawFrame, Touch, TouchMask, id,
+    self, DETAIL_NONE, Fault, FaultReason, HandHeartbeat, JointAngles, Message, Node, NodeState,
+    PROTOCOL_VERSION, RawFrame, Touch, TouchMask, id,
 };
 use myogrip_world::emg_data::{Motion, Sequence, step_motions};
 use myogrip_world::episode::fitness::{env1_step, env2_step};

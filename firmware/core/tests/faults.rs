@@ -382,10 +382,22 @@ fn a_hand_that_is_not_operational_holds_the_controller() {
     );
     assert_eq!(dev.state(), NodeState::SafeHold);
     let held = *dev.targets();
-    run(&mut dev, &mut hand, start + SAMPLES_PER_S / 2, SAMPLES_PER_S / 4, &mut emg);
+    run(
+        &mut dev,
+        &mut hand,
+        start + SAMPLES_PER_S / 2,
+        SAMPLES_PER_S / 4,
+        &mut emg,
+    );
     assert_eq!(*dev.targets(), held, "targets held while the hand is down");
     hand.state = NodeState::Operational;
-    let log = run(&mut dev, &mut hand, start + 3 * SAMPLES_PER_S / 4, SAMPLES_PER_S / 2, &mut emg);
+    let log = run(
+        &mut dev,
+        &mut hand,
+        start + 3 * SAMPLES_PER_S / 4,
+        SAMPLES_PER_S / 2,
+        &mut emg,
+    );
     assert!(first(&log, FaultReason::Cleared).is_some());
     assert_eq!(dev.state(), NodeState::Operational);
 }
@@ -409,7 +421,13 @@ fn a_hand_fault_frame_holds_until_the_hand_clears_it() {
     assert_eq!(f.detail, 0xFF);
     assert_eq!(dev.state(), NodeState::SafeHold);
     push(&mut dev, fault(FaultReason::Cleared));
-    let log = run(&mut dev, &mut hand, start + SAMPLES_PER_S / 4, SAMPLES_PER_S / 4, &mut emg);
+    let log = run(
+        &mut dev,
+        &mut hand,
+        start + SAMPLES_PER_S / 4,
+        SAMPLES_PER_S / 4,
+        &mut emg,
+    );
     assert!(first(&log, FaultReason::Cleared).is_some());
     assert_eq!(dev.state(), NodeState::Operational);
 }

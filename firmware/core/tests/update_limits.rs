@@ -3,8 +3,8 @@
 //! model that runs; and the slot sequence number wrapping.
 mod support;
 
-use myogrip_firmware::controller::{ActiveFault, Incompatibility, SlotStatus};
 use myogrip_firmware::controller::sim::flasher::{Flasher, Outcome, Seg};
+use myogrip_firmware::controller::{ActiveFault, Incompatibility, SlotStatus};
 use myogrip_shared::protocol::{
     AbortReason, IDLE_TIMEOUT_MS, MAX_RESENT_SEGMENTS, Message, ModelSlot, NodeState,
     TRANSFER_DEADLINE_MS, TransferAbort, TransferBegin, TransferEnd, image_crc32, segment,
@@ -150,12 +150,21 @@ fn refused_transfer(dev: &mut Device, now: u64) -> TransferAbort {
     let crc = image_crc32(&image);
     push(
         dev,
-        Message::TransferBegin(TransferBegin { size: 1, crc32: crc }),
+        Message::TransferBegin(TransferBegin {
+            size: 1,
+            crc32: crc,
+        }),
     );
     dev.poll(now);
     push(dev, Message::TransferData(segment(&image, 0).unwrap()));
     dev.poll(now + 1_000);
-    push(dev, Message::TransferEnd(TransferEnd { size: 1, crc32: crc }));
+    push(
+        dev,
+        Message::TransferEnd(TransferEnd {
+            size: 1,
+            crc32: crc,
+        }),
+    );
     dev.poll(now + 2_000);
     let got = aborts(dev);
     assert_eq!(got.len(), 1, "{got:?}");
@@ -225,7 +234,8 @@ fn the_slot_sequence_wraps_and_the_newer_slot_still_wins() {
     assert_eq!(dev.active_slot(), ModelSlot::B);
     assert_eq!(dev.active_model_crc(), image_crc32(&new));
     assert_eq!(
-        dev.boot_report().slot(myogrip_firmware::controller::SlotId::A),
+        dev.boot_report()
+            .slot(myogrip_firmware::controller::SlotId::A),
         SlotStatus::Standby { seq: u32::MAX }
     );
 }
@@ -260,14 +270,20 @@ fn an_update_stored_during_a_grasp_waits_until_the_hand_has_let_go() {
     let pending: Vec<_> = log
         .iter()
         .filter_map(|(t, m)| match m {
-            Message::ControllerFault(f) if f.reason == myogrip_shared::protocol::FaultReason::UpdatePending => {
+            Message::ControllerFault(f)
+                if f.reason == myogrip_shared::protocol::FaultReason::UpdatePending =>
+            {
                 Some((*t, f.detail))
             }
             _ => None,
         })
         .collect();
     assert!((3..=4).contains(&pending.len()), "{pending:?}");
-    assert!(pending.iter().all(|&(_, slot)| slot == ModelSlot::B.to_u8()));
+    assert!(
+        pending
+            .iter()
+            .all(|&(_, slot)| slot == ModelSlot::B.to_u8())
+    );
     // The hand lets go: one quiet second later the new model runs.
     hand.touch_mask = 0;
     let released = sample_time_us(n);
@@ -285,7 +301,10 @@ fn an_update_stored_during_a_grasp_waits_until_the_hand_has_let_go() {
     let after_ms = (switched - released) / 1000;
     let quiet = u64::from(myogrip_firmware::controller::safety::SWITCH_QUIET_MS);
     // Counted from the last touch frame with contact, up to one tick before `released`.
-    assert!((quiet - 20..=quiet + 20).contains(&after_ms), "{after_ms} ms");
+    assert!(
+        (quiet - 20..=quiet + 20).contains(&after_ms),
+        "{after_ms} ms"
+    );
 }
 
 #[test]
@@ -295,9 +314,21 @@ fn the_safety_thresholds_are_the_devices_not_the_models() {
     // (|x| ≤ 8192: saturation never detected), and one without a high-pass (an electrode
     // off at a DC offset never flat): both refused, with their reason.
     let cases: [(&str, Vec<u8>, Incompatibility); 3] = [
-        ("emgmax 16384", make_model(46, |m| m.features.emgmax = 16384), Incompatibility::EmgmaxMismatch),
-        ("emgmax 64", make_model(47, |m| m.features.emgmax = 64), Incompatibility::EmgmaxMismatch),
-        ("no high-pass", make_model(48, |m| m.features.highpass_hz = 0), Incompatibility::HighpassTooLow),
+        (
+            "emgmax 16384",
+            make_model(46, |m| m.features.emgmax = 16384),
+            Incompatibility::EmgmaxMismatch,
+        ),
+        (
+            "emgmax 64",
+            make_model(47, |m| m.features.emgmax = 64),
+            Incompatibility::EmgmaxMismatch,
+        ),
+        (
+            "no high-pass",
+            make_model(48, |m| m.features.highpass_hz = 0),
+            Incompatibility::HighpassTooLow,
+        ),
     ];
     for (name, image, reason) in cases {
         let mut dev = device(&old);
@@ -305,7 +336,11 @@ fn the_safety_thresholds_are_the_devices_not_the_models() {
         let outcome = Flasher::new(&image).run(&mut dev, &mut now, |_, _| Seg::Send);
         match outcome {
             Outcome::Aborted(a) => {
-                assert_eq!((a.reason, a.detail), (AbortReason::Incompatible, reason.code()), "{name}")
+                assert_eq!(
+                    (a.reason, a.detail),
+                    (AbortReason::Incompatible, reason.code()),
+                    "{name}"
+                )
             }
             other => panic!("{name}: {other:?}"),
         }
@@ -315,6 +350,10 @@ fn the_safety_thresholds_are_the_devices_not_the_models() {
         write_slot_raw(&mut flash, 0, 1, &image);
         let dev = boot(flash, 0);
         assert_eq!(dev.active_slot(), ModelSlot::None, "{name}");
-        assert_eq!(dev.boot_report().a, SlotStatus::Incompatible(reason), "{name}");
+        assert_eq!(
+            dev.boot_report().a,
+            SlotStatus::Incompatible(reason),
+            "{name}"
+        );
     }
 }

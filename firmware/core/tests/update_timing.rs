@@ -184,8 +184,8 @@ fn update(timing: FlashTiming, new: &[u8]) -> Measured {
                 m.flasher_frames += 1;
                 deadline = None;
             }
-            let timeout_us = (u64::from(ACK_TIMEOUT_MS) + u64::from(sender.stall_allowance_ms()))
-                * 1000;
+            let timeout_us =
+                (u64::from(ACK_TIMEOUT_MS) + u64::from(sender.stall_allowance_ms())) * 1000;
             if sender.waiting() && deadline.is_none() {
                 deadline = Some(t + wire.len() as u64 * FRAME_US + timeout_us);
             }
@@ -285,6 +285,9 @@ fn a_repeated_begin_erases_once() {
         .collect();
     // Every Begin is answered; "wait" before the erase, the window after it.
     assert_eq!(readies.first(), Some(&0), "{readies:?}");
-    assert!(readies.iter().filter(|&&w| w > 0).count() >= 2, "{readies:?}");
+    assert!(
+        readies.iter().filter(|&&w| w > 0).count() >= 2,
+        "{readies:?}"
+    );
     assert_eq!(StmFlash::ERASE_SIZE, 16384);
 }

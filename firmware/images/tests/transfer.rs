@@ -13,7 +13,8 @@ use myogrip_firmware::controller::{Incompatibility, SlotStatus};
 use myogrip_shared::model::{Model, ModelError, TimeBase};
 use myogrip_shared::network::{QuantWeights, Topology};
 use myogrip_shared::protocol::{
-    AbortReason, FaultReason, Message, ModelSlot, NodeState, decode, image_crc32,
+    AbortReason, FaultReason, HandHeartbeat, JointAngles, Message, ModelSlot, NodeState,
+    PROTOCOL_VERSION, Touch, TouchMask, decode, image_crc32,
 };
 
 const VECTOR_MODEL: &[u8] = include_bytes!("../../../shared/vectors/model.myogrip");
@@ -56,12 +57,19 @@ mod tests {
     }
 
     #[test]
-    fn a_transfer_activates_the_new_model_now_and_after_reboot() {
+    fn a_transfer_switches_at_a_safe_moment_on_trial_and_stays_once_confirmed() {
         let new = make_model(1, |_| {});
-        let (dev, outcome) = transfer(new.as_slice(), |_, _| Seg::Send);
+        let (mut dev, outcome) = transfer(new.as_slice(), |_, _| Seg::Send);
         defmt::assert_eq!(outcome, Transfer::Complete { crc: new.crc() });
+        // Stored; the old model runs until the hand has been quiet.
+        defmt::assert_eq!(dev.active_slot(), ModelSlot::A);
+        defmt::assert_eq!(dev.pending_slot(), ModelSlot::B);
+        let now = run_healthy(&mut dev, 1, SWITCH_SAMPLES);
         defmt::assert_eq!(dev.active_slot(), ModelSlot::B);
         defmt::assert_eq!(dev.active_model_crc(), new.crc());
+        defmt::assert!(dev.on_trial());
+        run_healthy(&mut dev, now, TRIAL_SAMPLES);
+        defmt::assert!(!dev.on_trial());
         defmt::assert_eq!(dev.flash().double_writes(), 0);
         let dev = reboot(dev);
         defmt::assert_eq!(dev.active_slot(), ModelSlot::B);
@@ -81,8 +89,8 @@ mod tests {
             }
         });
         defmt::assert_eq!(outcome, Transfer::Complete { crc: new.crc() });
-        defmt::assert_eq!(dev.active_model_crc(), new.crc());
         defmt::assert!(dev.counters().segments_gap > 0);
+        defmt::assert_eq!(switched(dev), new.crc());
     }
 
     #[test]
@@ -96,9 +104,9 @@ mod tests {
             }
         });
         defmt::assert_eq!(outcome, Transfer::Complete { crc: new.crc() });
-        defmt::assert_eq!(dev.active_model_crc(), new.crc());
         defmt::assert!(dev.counters().segments_duplicate > 0);
         defmt::assert_eq!(dev.flash().double_writes(), 0);
+        defmt::assert_eq!(switched(dev), new.crc());
     }
 
     #[test]
@@ -112,8 +120,8 @@ mod tests {
             }
         });
         defmt::assert_eq!(outcome, Transfer::Complete { crc: new.crc() });
-        defmt::assert_eq!(dev.active_model_crc(), new.crc());
         defmt::assert!(dev.counters().segments_gap > 0);
+        defmt::assert_eq!(switched(dev), new.crc());
     }
 
     #[test]
@@ -185,7 +193,7 @@ mod tests {
         // A fresh transfer afterwards still works.
         let outcome = Flasher::new(new.as_slice()).run(&mut dev, &mut now, |_, _| Seg::Send);
         defmt::assert_eq!(outcome, Transfer::Complete { crc: new.crc() });
-        defmt::assert_eq!(dev.active_model_crc(), new.crc());
+        defmt::assert_eq!(switched(dev), new.crc());
     }
 
     #[test]
@@ -343,6 +351,56 @@ fn device() -> QemuController {
 fn reboot(dev: QemuController) -> QemuController {
     let (_, flash, _) = dev.into_parts();
     boot(flash.reboot(), 0)
+}
+
+/// Samples of 1.5 s: a stored update finds its safe moment (1 s without contact).
+const SWITCH_SAMPLES: u64 = 4_002;
+/// Samples of the trial period and 200 ms more.
+const TRIAL_SAMPLES: u64 =
+    (myogrip_firmware::controller::safety::TRIAL_MS as u64 + 200) * 2_667_683 / 1_000_000;
+
+/// Runs samples `first..first + count` (1-based, at the paper rate) with seeded EMG noise
+/// and a healthy hand that touches nothing (joint states echoing the targets and touch
+/// after every tick, a heartbeat every 100 ms), polling every 4 samples; returns the next
+/// sample index.
+fn run_healthy(dev: &mut QemuController, first: u64, count: u64) -> u64 {
+    let mut rng = first;
+    let mut next_heartbeat = 0u64;
+    for n in first..first + count {
+        let now = myogrip_shared::emg::sample_time_us(2_667_683, n);
+        let mut noise = || (splitmix(&mut rng) >> 54) as i16 - 512;
+        let sample = [noise(), noise(), noise()];
+        if dev.on_sample(&sample, now) {
+            for group in JointAngles::split(dev.targets()) {
+                dev.bus_mut().push_message(&Message::JointStates(group));
+            }
+            dev.bus_mut().push_message(&Message::Touch(Touch {
+                touched: TouchMask::EMPTY,
+                faulty: TouchMask::EMPTY,
+                counter: n as u8,
+            }));
+        }
+        if now >= next_heartbeat {
+            next_heartbeat = now + 100_000;
+            dev.bus_mut()
+                .push_message(&Message::HandHeartbeat(HandHeartbeat {
+                    state: NodeState::Operational,
+                    counter: n as u8,
+                    protocol_version: PROTOCOL_VERSION,
+                }));
+        }
+        if n % 4 == 0 {
+            dev.poll(now);
+            while dev.bus_mut().pop_sent().is_some() {}
+        }
+    }
+    first + count
+}
+
+/// The CRC of the model that runs after a stored update has had its safe moment.
+fn switched(mut dev: QemuController) -> u32 {
+    run_healthy(&mut dev, 1, SWITCH_SAMPLES);
+    dev.active_model_crc()
 }
 
 /// Runs a transfer of `image` with `fault` onto a fresh device; returns both.

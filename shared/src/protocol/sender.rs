@@ -21,8 +21,7 @@
 
 use super::message::Message;
 use super::transfer::{
-    LONGEST_FLASH_STALL_MS, MAX_IMAGE_BYTES, MAX_RETRIES, image_crc32, segment,
-    segment_count,
+    LONGEST_FLASH_STALL_MS, MAX_IMAGE_BYTES, MAX_RETRIES, image_crc32, segment, segment_count,
 };
 use super::types::{
     AbortReason, AckStatus, DETAIL_NONE, TransferAbort, TransferBegin, TransferEnd,

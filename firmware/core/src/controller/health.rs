@@ -3,8 +3,8 @@
 //! controller's heartbeat (with overruns), and the watchdog, fed only while ticks come.
 
 use myogrip_shared::protocol::{
-    ControllerHeartbeat, DETAIL_NONE, FaultReason, HEARTBEAT_PERIOD_MS, Message, Node,
-    NodeState, PROTOCOL_VERSION,
+    ControllerHeartbeat, DETAIL_NONE, FaultReason, HEARTBEAT_PERIOD_MS, Message, Node, NodeState,
+    PROTOCOL_VERSION,
 };
 
 use super::{ActiveFault, BusHealth, CanBus, Controller, ModelFlash, Watchdog, safety};
@@ -48,8 +48,10 @@ where
             self.hand_state,
             Some(NodeState::Fault | NodeState::SafeHold)
         );
-        self.faults
-            .set(ActiveFault::HandNotOperational, hand_down || self.hand_fault);
+        self.faults.set(
+            ActiveFault::HandNotOperational,
+            hand_down || self.hand_fault,
+        );
     }
 
     /// A fault frame for every fault that started; `Cleared` when the last one ended.

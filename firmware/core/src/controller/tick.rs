@@ -208,7 +208,11 @@ mod tests {
         }
         let held = *dev.targets();
         assert!(dev.faults().contains(ActiveFault::NetworkStep));
-        assert_eq!(dev.counters().network_errors, 1, "held after the first failure");
+        assert_eq!(
+            dev.counters().network_errors,
+            1,
+            "held after the first failure"
+        );
         assert_eq!(dev.state(), NodeState::SafeHold);
         assert_eq!(*dev.targets(), held);
         dev.poll(myogrip_shared::emg::sample_time_us(rate, n));

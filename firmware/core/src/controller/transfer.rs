@@ -4,9 +4,10 @@
 
 use myogrip_shared::model::{Header, Model, ModelError};
 use myogrip_shared::protocol::{
-    ACK_TIMEOUT_MS, AbortReason, FaultReason, AckStatus, BUSY_ACK_INTERVAL_MS, DETAIL_NONE, IDLE_TIMEOUT_MS,
-    MAX_RESENT_SEGMENTS, Message, ModelSlot, SEGMENT_BYTES, TRANSFER_DEADLINE_MS, TransferAbort,
-    TransferAck, TransferBegin, TransferData, TransferEnd, image_crc32, segment_count,
+    ACK_TIMEOUT_MS, AbortReason, AckStatus, BUSY_ACK_INTERVAL_MS, DETAIL_NONE, FaultReason,
+    IDLE_TIMEOUT_MS, MAX_RESENT_SEGMENTS, Message, ModelSlot, SEGMENT_BYTES, TRANSFER_DEADLINE_MS,
+    TransferAbort, TransferAck, TransferBegin, TransferData, TransferEnd, image_crc32,
+    segment_count,
 };
 
 use super::slots::{self, BLOCK_BYTES, COMMIT_OFFSET, HEADER_OFFSET, IMAGE_OFFSET, SlotHeader};
@@ -688,7 +689,9 @@ where
             .geometry
             .ok_or(SlotStatus::Invalid(slots::SlotError::WriteFailed))?;
         let len = u32::try_from(c.len).unwrap_or(u32::MAX);
-        let mut marks = [false, confirmed].into_iter().take(1 + usize::from(confirmed));
+        let mut marks = [false, confirmed]
+            .into_iter()
+            .take(1 + usize::from(confirmed));
         marks.try_for_each(|confirm| {
             slots::write_mark(&mut self.flash, &geometry, c.slot, len, confirm)
                 .map_err(SlotStatus::Invalid)
@@ -725,7 +728,11 @@ where
         // Reported at least once, so the switch is never in the poll that stored the image
         // (that poll's flash work is long enough).
         let first = p.reported_us.is_none();
-        if first || (!safe && p.reported_us.is_some_and(|t| now_us.saturating_sub(t) >= every)) {
+        if first
+            || (!safe
+                && p.reported_us
+                    .is_some_and(|t| now_us.saturating_sub(t) >= every))
+        {
             p.reported_us = Some(now_us);
             let slot = p.committed.slot.wire().to_u8();
             self.fault_frame(FaultReason::UpdatePending, slot, 0);
@@ -746,7 +753,8 @@ where
         }
         if self.activate_committed(committed).is_ok() {
             self.start_trial(now_us);
-            self.boot.set(committed.slot, SlotStatus::Trial { seq: committed.seq });
+            self.boot
+                .set(committed.slot, SlotStatus::Trial { seq: committed.seq });
         }
     }
 }

@@ -317,7 +317,13 @@ pub fn write_slot_raw(flash: &mut Flash, slot_base: usize, seq: u32, image: &[u8
 
 /// Writes a slot's trial and / or confirm mark by hand (the trailer after the image,
 /// rounded up to 32 bytes).
-pub fn write_slot_marks(flash: &mut Flash, slot_base: usize, len: usize, tried: bool, confirmed: bool) {
+pub fn write_slot_marks(
+    flash: &mut Flash,
+    slot_base: usize,
+    len: usize,
+    tried: bool,
+    confirmed: bool,
+) {
     let at = slot_base + 64 + len.div_ceil(32) * 32;
     let cells = flash.contents_mut();
     if tried {
