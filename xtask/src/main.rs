@@ -10,6 +10,7 @@ mod setup;
 mod sh;
 mod sil;
 mod size;
+mod soup;
 mod toolchain;
 
 use std::process::ExitCode;
@@ -24,6 +25,8 @@ commands:
                 fw bench against its budgets, sil); runs every step, reports all failures
   fw            firmware: `fw build [--board qemu|stm32] [--release]`, `fw test` (QEMU), `fw bench`
   sil           SIL tests over vcan0, each test binary in its own boot of the vcan VM
+  soup          the third-party components of the firmware image and the CLI into
+                docs/soup.md (`--check`: fail if it is out of date)
   demo          the main job: real EMG features, a quick training from scratch, its evaluation,
                 the new model flashed over vcan0 in the SIL VM and one pickup per object
 ";
@@ -37,6 +40,7 @@ fn main() -> ExitCode {
         Some("demo") => demo::run(),
         Some("fw") => fw::run(&args[1..]),
         Some("sil") => sil::run(&args[1..]),
+        Some("soup") => soup::run(&args[1..]),
         Some("-h" | "--help" | "help") => {
             print!("{USAGE}");
             Ok(())
