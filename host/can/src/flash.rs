@@ -5,7 +5,8 @@ use std::time::{Duration, Instant};
 
 use anyhow::bail;
 use myogrip_shared::protocol::{
-    self, AbortReason, Incompatibility, Message, SendOutcome, SendProgress, Sender, TransferAbort,
+    self, AbortReason, FaultReason, Incompatibility, Message, ModelSlot, SendOutcome, SendProgress,
+    Sender, TransferAbort,
 };
 
 use crate::link::{CanLink, LinkError};
@@ -58,13 +59,30 @@ pub fn send<L: CanLink>(
     }
 }
 
-/// Waits for a controller heartbeat whose model CRC is `crc` (the update is live).
-pub fn confirm<L: CanLink>(link: &mut L, crc: u32, wait: Duration) -> anyhow::Result<()> {
+/// Where a stored update stands when [`confirm`] returns.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Switched {
+    /// A heartbeat names the new model: it runs (on trial until the controller confirms
+    /// it after a healthy period).
+    Running,
+    /// The controller keeps it pending (`UpdatePending`): it switches at the next safe
+    /// moment, once no fingertip has touched anything for a second.
+    Pending,
+}
+
+/// Waits for a controller heartbeat whose model CRC is `crc` (the update is live), at most
+/// `wait`; an update still pending then is [`Switched::Pending`]. A `ModelReverted` frame
+/// (the new model's trial failed) is an error.
+pub fn confirm<L: CanLink>(link: &mut L, crc: u32, wait: Duration) -> anyhow::Result<Switched> {
     let deadline = Instant::now() + wait;
     let mut last = None;
+    let mut pending = false;
     loop {
         let left = deadline.saturating_duration_since(Instant::now());
         if left.is_zero() {
+            if pending {
+                return Ok(Switched::Pending);
+            }
             bail!(
                 "the controller acknowledged the model but no heartbeat names it within {} ms \
                  (last heartbeat: {last:?})",
@@ -74,12 +92,31 @@ pub fn confirm<L: CanLink>(link: &mut L, crc: u32, wait: Duration) -> anyhow::Re
         let Some(frame) = link.recv(left)? else {
             continue;
         };
-        if let Ok(Message::ControllerHeartbeat(hb)) = protocol::decode(&frame) {
-            if hb.model_crc32 == crc {
-                return Ok(());
+        match protocol::decode(&frame) {
+            Ok(Message::ControllerHeartbeat(hb)) => {
+                if hb.model_crc32 == crc {
+                    return Ok(Switched::Running);
+                }
+                last = Some(hb);
             }
-            last = Some(hb);
+            Ok(Message::ControllerFault(f)) if f.reason == FaultReason::UpdatePending => {
+                pending = true;
+            }
+            Ok(Message::ControllerFault(f)) if f.reason == FaultReason::ModelReverted => bail!(
+                "the new model's trial failed: the controller went back to its previous model \
+                 (slot {} reverted)",
+                ModelSlot::from_u8(f.detail).map_or("?", slot_name)
+            ),
+            _ => {}
         }
+    }
+}
+
+fn slot_name(slot: ModelSlot) -> &'static str {
+    match slot {
+        ModelSlot::A => "A",
+        ModelSlot::B => "B",
+        _ => "?",
     }
 }
 

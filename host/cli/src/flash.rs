@@ -12,7 +12,7 @@ use std::time::Duration;
 
 use anyhow::{Context, bail};
 use clap::Args;
-use myogrip_can::flash::{confirm, describe_abort, send};
+use myogrip_can::flash::{Switched, confirm, describe_abort, send};
 use myogrip_can::link;
 use myogrip_shared::model::FORMAT_VERSION;
 use myogrip_shared::protocol::{self, ACK_TIMEOUT_MS, SendOutcome, SendProgress, image_crc32};
@@ -34,7 +34,8 @@ pub struct FlashArgs {
     #[arg(long)]
     pub force: bool,
     /// After `Complete`, wait this long for a controller heartbeat with the new CRC (ms;
-    /// 0: do not wait).
+    /// 0: do not wait). A controller that keeps the update pending until the hand has let
+    /// go is reported as such, not as an error.
     #[arg(long, default_value_t = 1000)]
     pub confirm_ms: u64,
     /// No progress bar.
@@ -99,11 +100,18 @@ pub fn run(args: &FlashArgs) -> anyhow::Result<()> {
     let segments = protocol::segment_count(image.len() as u32);
     match outcome {
         SendOutcome::Complete { crc: computed } if computed == crc => {
-            if args.confirm_ms > 0 {
-                confirm(&mut link, crc, Duration::from_millis(args.confirm_ms))?;
-            }
+            let state = if args.confirm_ms > 0 {
+                match confirm(&mut link, crc, Duration::from_millis(args.confirm_ms))? {
+                    Switched::Running => "running on trial",
+                    Switched::Pending => {
+                        "stored; it runs once the hand has let go (no contact for a second)"
+                    }
+                }
+            } else {
+                "stored"
+            };
             println!(
-                "flashed {} ({} bytes, {segments} segments, CRC-32C {crc:08x}) on {}",
+                "flashed {} ({} bytes, {segments} segments, CRC-32C {crc:08x}) on {}: {state}",
                 args.model.display(),
                 image.len(),
                 args.iface

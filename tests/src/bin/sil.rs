@@ -49,6 +49,10 @@ fn main() -> ExitCode {
         }),
         ("bad_models_are_refused_with_their_reason", rejections),
         (
+            "an_update_during_a_grasp_waits_until_the_hand_has_let_go",
+            update_during_grasp,
+        ),
+        (
             "five_percent_frame_loss_keeps_the_loop_grasping_cuboid0",
             |c| lossy(c, "Cuboid0"),
         ),
@@ -268,6 +272,30 @@ impl Monitor {
     }
 }
 
+impl Monitor {
+    /// Every frame seen so far that decodes, with its arrival time.
+    fn messages(&self) -> Vec<(Instant, Message)> {
+        self.frames
+            .lock()
+            .unwrap()
+            .iter()
+            .filter_map(|(t, f)| Some((*t, protocol::decode(f).ok()?)))
+            .collect()
+    }
+
+    /// Waits up to `limit` for a message that `pred` accepts; returns its arrival time.
+    fn wait_for(&self, limit: Duration, pred: impl Fn(&Message) -> bool) -> Result<Instant> {
+        let end = Instant::now() + limit;
+        while Instant::now() < end {
+            if let Some((t, _)) = self.messages().into_iter().find(|(_, m)| pred(m)) {
+                return Ok(t);
+            }
+            std::thread::sleep(Duration::from_millis(20));
+        }
+        bail!("no such frame within {} s", limit.as_secs())
+    }
+}
+
 impl Drop for Monitor {
     fn drop(&mut self) {
         self.stop.store(true, Ordering::SeqCst);
@@ -451,6 +479,80 @@ fn rejections(ctx: &Ctx) -> Result<()> {
         );
     }
     let _ = monitor.last_heartbeat();
+    Ok(())
+}
+
+fn in_contact(m: &Message) -> bool {
+    matches!(m, Message::Touch(t) if t.touched.bits() != 0)
+}
+
+/// A model flashed while the hand holds Cuboid0 (fingertips in contact) is stored and
+/// announced (`UpdatePending`) but does not run until no fingertip has touched anything for
+/// a second; then the controller switches and its heartbeat names the new model.
+fn update_during_grasp(ctx: &Ctx) -> Result<()> {
+    let old_crc = image_crc32(&ctx.image);
+    let monitor = Monitor::start()?;
+    let mut hand = hand(&["--object", "Cuboid0"])?;
+    let model_arg = ctx.model.to_string_lossy().into_owned();
+    let _ctrl = controller(&[
+        "--model",
+        &model_arg,
+        "--lockstep",
+        "--exit-after-episode",
+        "5",
+        "--max-wall-s",
+        "120",
+    ])?;
+    monitor.wait_for(Duration::from_secs(60), in_contact)?;
+    // Another compatible model (one channel's calibration a little different).
+    let new = edited(&ctx.image, |m| m.features.iemgmax[0] *= 0.999)?;
+    let new_crc = image_crc32(&new);
+    ensure!(new_crc != old_crc, "the edited model is the same file");
+    let file = path("during-grasp.myogrip");
+    std::fs::write(&file, &new)?;
+    let (status, text) = flash(Path::new(&file), &["--confirm-ms", "0"])?;
+    ensure!(status.success(), "myogrip flash failed: {text}");
+    let stored = Instant::now();
+    let switched = monitor.wait_for(Duration::from_secs(60), |m| {
+        matches!(m, Message::ControllerHeartbeat(h) if h.model_crc32 == new_crc)
+    })?;
+    let _ = hand.wait(Duration::from_secs(30));
+    let msgs = monitor.messages();
+    let between = |t: &Instant| *t > stored && *t < switched;
+    let pending = msgs
+        .iter()
+        .filter(|(t, m)| {
+            between(t)
+                && matches!(m, Message::ControllerFault(f)
+                    if f.reason == protocol::FaultReason::UpdatePending)
+        })
+        .count();
+    let held_after_store = msgs.iter().any(|(t, m)| between(t) && in_contact(m));
+    let last_contact = msgs
+        .iter()
+        .filter(|(t, m)| *t < switched && in_contact(m))
+        .map(|(t, _)| *t)
+        .max()
+        .context("no contact before the switch")?;
+    let old_while_held = msgs.iter().all(|(t, m)| match m {
+        Message::ControllerHeartbeat(h) if *t < last_contact && *t > stored => {
+            h.model_crc32 == old_crc
+        }
+        _ => true,
+    });
+    let quiet_ms = switched.duration_since(last_contact).as_millis();
+    let waited_ms = switched.duration_since(stored).as_millis();
+    println!(
+        "{}",
+        serde_json::json!({"update_during_grasp": true, "pending_frames": pending,
+            "waited_ms": waited_ms, "quiet_before_switch_ms": quiet_ms,
+            "contact_after_store": held_after_store})
+    );
+    ensure!(held_after_store, "the hand let go before the update was stored");
+    ensure!(pending >= 1, "no UpdatePending frame while the hand held the object");
+    ensure!(old_while_held, "the new model ran while the hand held the object");
+    // SWITCH_QUIET_MS of controller time, paced at wall time while an update waits.
+    ensure!(quiet_ms >= 900, "switched {quiet_ms} ms after the last contact");
     Ok(())
 }
 
