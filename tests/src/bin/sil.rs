@@ -513,9 +513,10 @@ fn update_during_grasp(ctx: &Ctx) -> Result<()> {
     let (status, text) = flash(Path::new(&file), &["--confirm-ms", "0"])?;
     ensure!(status.success(), "myogrip flash failed: {text}");
     let stored = Instant::now();
-    let switched = monitor.wait_for(Duration::from_secs(60), |m| {
-        matches!(m, Message::ControllerHeartbeat(h) if h.model_crc32 == new_crc)
-    })?;
+    let switched = monitor.wait_for(
+        Duration::from_secs(60),
+        |m| matches!(m, Message::ControllerHeartbeat(h) if h.model_crc32 == new_crc),
+    )?;
     let _ = hand.wait(Duration::from_secs(30));
     let msgs = monitor.messages();
     let between = |t: &Instant| *t > stored && *t < switched;
@@ -548,11 +549,23 @@ fn update_during_grasp(ctx: &Ctx) -> Result<()> {
             "waited_ms": waited_ms, "quiet_before_switch_ms": quiet_ms,
             "contact_after_store": held_after_store})
     );
-    ensure!(held_after_store, "the hand let go before the update was stored");
-    ensure!(pending >= 1, "no UpdatePending frame while the hand held the object");
-    ensure!(old_while_held, "the new model ran while the hand held the object");
+    ensure!(
+        held_after_store,
+        "the hand let go before the update was stored"
+    );
+    ensure!(
+        pending >= 1,
+        "no UpdatePending frame while the hand held the object"
+    );
+    ensure!(
+        old_while_held,
+        "the new model ran while the hand held the object"
+    );
     // SWITCH_QUIET_MS of controller time, paced at wall time while an update waits.
-    ensure!(quiet_ms >= 900, "switched {quiet_ms} ms after the last contact");
+    ensure!(
+        quiet_ms >= 900,
+        "switched {quiet_ms} ms after the last contact"
+    );
     Ok(())
 }
 

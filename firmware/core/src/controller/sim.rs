@@ -90,6 +90,12 @@ pub struct SimFlash<const CAP: usize, const WRITE: usize, const ERASE: usize> {
     ops: u32,
     erases: u32,
     cut_at: Option<u32>,
+    /// The write with this operation number reports success but leaves its first byte
+    /// erased: a flash without program verify.
+    corrupt_at: Option<u32>,
+    /// Where a write torn by the power cut stops: bytes before it are programmed, the
+    /// byte at it only partly (the midpoint of the write if `None`).
+    tear_at_byte: Option<usize>,
     dead: bool,
     double_writes: u32,
     fail_writes: bool,
@@ -122,6 +128,8 @@ impl<const CAP: usize, const WRITE: usize, const ERASE: usize> SimFlash<CAP, WRI
             ops: 0,
             erases: 0,
             cut_at: None,
+            corrupt_at: None,
+            tear_at_byte: None,
             dead: false,
             double_writes: 0,
             fail_writes: false,
@@ -153,6 +161,20 @@ impl<const CAP: usize, const WRITE: usize, const ERASE: usize> SimFlash<CAP, WRI
     /// The power fails during write-or-erase number `op` (0-based, counted from now on).
     pub fn cut_power_at(&mut self, op: u32) {
         self.cut_at = Some(self.ops.saturating_add(op));
+    }
+
+    /// The power fails during write-or-erase number `op` (as [`SimFlash::cut_power_at`]),
+    /// and if it is a write, after `byte` bytes of it (a torn erase still reaches half of
+    /// its range).
+    pub fn cut_power_at_byte(&mut self, op: u32, byte: usize) {
+        self.cut_power_at(op);
+        self.tear_at_byte = Some(byte);
+    }
+
+    /// Write-or-erase number `op` (0-based, from now on), if a write, reports success but
+    /// leaves its first byte erased.
+    pub fn corrupt_write_at(&mut self, op: u32) {
+        self.corrupt_at = Some(self.ops.saturating_add(op));
     }
 
     /// Every later write and erase fails (without damage): a worn or locked flash.
@@ -270,6 +292,7 @@ impl<const CAP: usize, const WRITE: usize, const ERASE: usize> NorFlash
         }
         check_write(self, offset, bytes.len())?;
         let start = offset as usize;
+        let corrupt = self.corrupt_at == Some(self.ops);
         self.stall.write_us = self
             .stall
             .write_us
@@ -283,9 +306,17 @@ impl<const CAP: usize, const WRITE: usize, const ERASE: usize> NorFlash
                 self.double_writes = self.double_writes.saturating_add(1);
             }
         }
-        // A torn write programs the first half fully and the next byte partly.
-        let full = if torn { bytes.len() / 2 } else { bytes.len() };
+        // A torn write programs the first bytes fully (half, or up to the tear) and the
+        // next byte partly.
+        let full = match (torn, self.tear_at_byte) {
+            (false, _) => bytes.len(),
+            (true, Some(at)) => at.min(bytes.len()),
+            (true, None) => bytes.len() / 2,
+        };
         for (i, (cell, &b)) in cells.iter_mut().zip(bytes).enumerate() {
+            if corrupt && i == 0 {
+                continue;
+            }
             if i < full {
                 *cell &= b;
             } else if i == full {

@@ -192,9 +192,27 @@ pub fn write_mark<F: ModelFlash>(
         (0, TRIAL_MARK)
     };
     let at = geometry.base(slot) + trailer_offset(len) + offset;
+    write_block(flash, at, &mark_block(mark))
+}
+
+/// Writes a header, commit or mark block and reads it back: a flash without its own
+/// program verify could otherwise report success for a block that reads differently,
+/// and the controller would act on a slot that boot does not see.
+pub fn write_block<F: ModelFlash>(
+    flash: &mut F,
+    at: u32,
+    block: &[u8; BLOCK_BYTES],
+) -> Result<(), SlotError> {
+    flash.write(at, block).map_err(|_| SlotError::WriteFailed)?;
+    let mut back = [0u8; BLOCK_BYTES];
     flash
-        .write(at, &mark_block(mark))
-        .map_err(|_| SlotError::WriteFailed)
+        .read(at, &mut back)
+        .map_err(|_| SlotError::ReadFailed)?;
+    if back == *block {
+        Ok(())
+    } else {
+        Err(SlotError::WriteFailed)
+    }
 }
 
 /// Why a slot is not valid at the flash level (model-level reasons are added by the
@@ -212,7 +230,8 @@ pub enum SlotError {
     BadLength { len: u32 },
     /// The flash refused a read.
     ReadFailed,
-    /// The flash refused to write a trial or confirm mark.
+    /// The flash refused to write a header, commit or mark block, or it reads back
+    /// differently.
     WriteFailed,
     /// The image's CRC-32C differs from the header's.
     ImageCrc { stored: u32, computed: u32 },

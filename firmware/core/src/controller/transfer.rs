@@ -640,12 +640,14 @@ where
             len: size,
             image_crc: computed,
         };
-        self.flash
-            .write(base + HEADER_OFFSET, &header.to_block())
+        slots::write_block(&mut self.flash, base + HEADER_OFFSET, &header.to_block())
             .map_err(|_| failed(HEADER_OFFSET))?;
-        self.flash
-            .write(base + COMMIT_OFFSET, &slots::commit_block())
-            .map_err(|_| failed(COMMIT_OFFSET))?;
+        slots::write_block(
+            &mut self.flash,
+            base + COMMIT_OFFSET,
+            &slots::commit_block(),
+        )
+        .map_err(|_| failed(COMMIT_OFFSET))?;
         self.max_seq = seq;
         let committed = Committed {
             slot,
