@@ -157,3 +157,42 @@ fn a_write_that_reads_back_differently_is_never_acted_on() {
     silently_failed_writes::<TestFlash>("test geometry");
     silently_failed_writes::<StmFlash>("STM32 geometry");
 }
+
+#[test]
+fn bit_rot_in_the_newest_slot_falls_back_to_the_other_at_boot() {
+    let old = vector_model();
+    let newest = make_model(64, |_| {});
+    let mut dev = boot(TestFlash::new());
+    assert_eq!(dev.provision(&old), Ok(ModelSlot::A));
+    assert_eq!(dev.provision(&newest), Ok(ModelSlot::B));
+    let (_, mut flash, _) = dev.into_parts();
+    // One bit of slot B's image (slot B starts at 8 KiB, its image 64 bytes in).
+    flash.contents_mut()[8192 + 64 + 1000] ^= 0x04;
+    let dev = boot(flash);
+    assert_eq!(dev.active_slot(), ModelSlot::A);
+    assert_eq!(dev.active_model_crc(), image_crc32(&old));
+    assert!(matches!(
+        dev.boot_report().b,
+        myogrip_firmware::controller::SlotStatus::Invalid(
+            myogrip_firmware::controller::SlotError::ImageCrc { .. }
+        )
+    ));
+}
+
+#[test]
+fn a_flash_that_refuses_writes_aborts_the_transfer_and_the_old_model_runs_on() {
+    let old = vector_model();
+    let new = make_model(65, |_| {});
+    let mut dev = device::<TestFlash>(&old);
+    dev.flash_mut().fail_writes(true);
+    let mut now = 0;
+    match Flasher::new(&new).run(&mut dev, &mut now, |_, _| Seg::Send) {
+        Outcome::Aborted(a) => {
+            assert_eq!(a.reason, myogrip_shared::protocol::AbortReason::FlashWriteFailed)
+        }
+        other => panic!("{other:?}"),
+    }
+    assert_eq!(dev.active_model_crc(), image_crc32(&old));
+    dev.flash_mut().fail_writes(false);
+    assert_eq!(reboot(dev).active_model_crc(), image_crc32(&old));
+}
