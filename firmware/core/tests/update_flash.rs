@@ -188,7 +188,10 @@ fn a_flash_that_refuses_writes_aborts_the_transfer_and_the_old_model_runs_on() {
     let mut now = 0;
     match Flasher::new(&new).run(&mut dev, &mut now, |_, _| Seg::Send) {
         Outcome::Aborted(a) => {
-            assert_eq!(a.reason, myogrip_shared::protocol::AbortReason::FlashWriteFailed)
+            assert_eq!(
+                a.reason,
+                myogrip_shared::protocol::AbortReason::FlashWriteFailed
+            )
         }
         other => panic!("{other:?}"),
     }
