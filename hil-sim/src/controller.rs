@@ -34,6 +34,7 @@ use myogrip_firmware::controller::{Controller, DeviceConfig, SlotId};
 use myogrip_shared::emg::MAX_CHANNELS;
 use myogrip_shared::model::Model;
 use myogrip_shared::protocol::{self, Message, ModelSlot, NodeState};
+use myogrip_shared::units::MilliHertz;
 use myogrip_world::emg_data::{Dataset, EmgRecording};
 
 use crate::board::{FlashFile, HostFlash, LinkBus};
@@ -165,7 +166,7 @@ fn active_image<L: CanLink>(core: &mut Core<L>) -> Option<Vec<u8>> {
 }
 
 /// The held-out sequence-2 sample stream of `image` on the recording.
-fn stream_for(image: &[u8], opts: &ControllerOptions, rate_mhz: u32) -> anyhow::Result<Stream> {
+fn stream_for(image: &[u8], opts: &ControllerOptions, rate: MilliHertz) -> anyhow::Result<Stream> {
     let model = Model::decode(image).map_err(|e| anyhow::anyhow!("active model: {e}"))?;
     let inputs = myogrip_world::emg_data::heldout_inputs(&model, &opts.recording, opts.trained_on)?;
     let samples = inputs
@@ -173,7 +174,7 @@ fn stream_for(image: &[u8], opts: &ControllerOptions, rate_mhz: u32) -> anyhow::
         .iter()
         .map(|&i| opts.recording.samples[i as usize])
         .collect();
-    let prelude = opts.injections.rest_prelude_ms * u64::from(rate_mhz) / 1_000_000;
+    let prelude = opts.injections.rest_prelude_ms * u64::from(rate.get()) / 1_000_000;
     Ok(Stream {
         samples,
         prelude,
@@ -186,7 +187,7 @@ fn stream_for(image: &[u8], opts: &ControllerOptions, rate_mhz: u32) -> anyhow::
 /// Runs the controller on `link` until an exit condition; returns the core's final state.
 pub fn run<L: CanLink>(link: L, mut opts: ControllerOptions) -> anyhow::Result<NodeState> {
     let config = DeviceConfig::PAPER;
-    let rate = config.rate_mhz;
+    let rate = config.rate;
     let mut flash = HostFlash::new();
     let mut store = match &opts.store {
         Some(dir) => Some(FlashFile::open(dir, &mut flash)?),

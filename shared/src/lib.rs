@@ -8,7 +8,9 @@
 //! - [`joints`]: the one joint table of the hand (docs/method.md §5);
 //! - [`limits`]: the clamp and rate limit every joint target passes, in firmware and trainer;
 //! - [`model`]: the model file format;
-//! - [`protocol`]: the CAN protocol between controller and hand.
+//! - [`protocol`]: the CAN protocol between controller and hand;
+//! - [`units`]: the unit newtypes of the public APIs ([`units::MilliHertz`],
+//!   [`units::Centidegrees`], [`units::Q2_14`]).
 //!
 //! # Dual paths
 //!
@@ -40,3 +42,4 @@ pub mod limits;
 pub mod model;
 pub mod network;
 pub mod protocol;
+pub mod units;

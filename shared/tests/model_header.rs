@@ -10,6 +10,7 @@ use myogrip_shared::model::{
     WeightFormat,
 };
 use myogrip_shared::network::{JointRangeCentideg, Topology, Wiring};
+use myogrip_shared::units::MilliHertz;
 
 /// The file CRC is CRC-32/ISO-HDLC: its catalogue check value, and zlib's value of a
 /// longer text (every byte value, so the bitwise update sees each one).
@@ -100,7 +101,7 @@ fn tiny_features() -> FeatureParams {
     let mut iemgmax = [0.0f32; MAX_CHANNELS];
     iemgmax[0] = 0.5;
     FeatureParams {
-        rate_mhz: 2_667_683,
+        rate: MilliHertz::new(2_667_683),
         temg: 5,
         channels: 1,
         highpass_hz: 50,

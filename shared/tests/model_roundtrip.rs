@@ -9,6 +9,7 @@ use myogrip_shared::model::{
     ModelError, TimeBase, WeightFormat,
 };
 use myogrip_shared::network::{JointRangeCentideg, MAX_HIDDEN, MAX_WEIGHT_SHIFT, Topology, Wiring};
+use myogrip_shared::units::MilliHertz;
 use proptest::prelude::*;
 
 /// Everything a valid model is made of, owned (the model borrows the weights).
@@ -160,7 +161,7 @@ fn body_overhead_bound_holds_for_the_longest_fields() {
             wiring: Wiring::Full,
         },
         features: FeatureParams {
-            rate_mhz: u32::MAX,
+            rate: MilliHertz::new(u32::MAX),
             temg: u16::MAX,
             channels: u8::MAX,
             highpass_hz: u16::MAX,

@@ -8,6 +8,7 @@ use myogrip_shared::protocol::{
     AbortReason, AckStatus, Message, ModelSlot, NodeState, TransferAbort, TransferBegin,
     TransferData, TransferEnd, image_crc32,
 };
+use myogrip_shared::units::MilliHertz;
 use support::*;
 
 /// A device running `image` from slot A (and, if given, `second` from slot B after it).
@@ -281,7 +282,7 @@ fn refused_images_name_their_reason_and_the_old_model_keeps_running() {
         (
             "1 kHz armband model",
             make_model(12, |m| {
-                m.features.rate_mhz = 1_000_000;
+                m.features.rate = MilliHertz::new(1_000_000);
             }),
             AbortReason::Incompatible,
             Incompatibility::RateMismatch.code(),

@@ -144,7 +144,7 @@ fn ticks_fall_on_the_shared_schedule_for_two_minutes_without_drift() {
         let now = sample_time_us(n);
         if dev.on_sample(&sample, now) {
             k += 1;
-            assert_eq!(n, tick_sample_index(RATE_MHZ, period, k), "tick {k}");
+            assert_eq!(n, tick_sample_index(RATE, period, k), "tick {k}");
             // One feature frame every TEMG = 5 samples.
             assert_eq!(dev.counters().feature_frames, n / 5);
         }
@@ -155,7 +155,7 @@ fn ticks_fall_on_the_shared_schedule_for_two_minutes_without_drift() {
             }
         }
     }
-    let expected_ticks = samples * 1_000_000_000 / (u64::from(period) * u64::from(RATE_MHZ));
+    let expected_ticks = samples * 1_000_000_000 / (u64::from(period) * u64::from(RATE.get()));
     assert_eq!(k, expected_ticks);
     // 320 121 samples end 0.36 ms before the 12 000th tick's time.
     assert_eq!((samples, k), (320_121, 11_999));

@@ -9,7 +9,7 @@ use anyhow::{Context, bail};
 use myogrip_shared::emg::{
     HighpassCoeffsF32, HighpassF32, PAPER_HIGHPASS_HZ, PAPER_TEMG, iemg_sum_f32, normalise_f32,
 };
-use myogrip_world::emg_data::files::{parse_csv, rate_to_mhz};
+use myogrip_world::emg_data::files::{parse_csv, rate_from_hz};
 
 const AFTER_HELP: &str = "\
 Input: a CSV file, one column per channel, one row per sample. A first row in which no field \
@@ -82,8 +82,8 @@ pub fn run(args: &FeaturesArgs) -> anyhow::Result<()> {
         bail!("--full-scale must be positive, not {}", args.full_scale);
     }
     let cutoff = if args.no_highpass { 0 } else { args.highpass };
-    let rate_mhz = rate_to_mhz(args.rate)?;
-    let coeffs = HighpassCoeffsF32::design(rate_mhz, cutoff)
+    let rate = rate_from_hz(args.rate)?;
+    let coeffs = HighpassCoeffsF32::design(rate, cutoff)
         .with_context(|| format!("--highpass {cutoff} at --rate {}", args.rate))?;
 
     let text = std::fs::read_to_string(&args.input)
@@ -164,7 +164,7 @@ mod tests {
         // Same filter, same sum, same order: the CLI's slices equal FeatureExtractorF32.
         let params = FeatureParams::paper_default(1);
         let mut chain = FeatureExtractorF32::new(&params).unwrap();
-        let coeffs = HighpassCoeffsF32::design(params.rate_mhz, params.highpass_hz).unwrap();
+        let coeffs = HighpassCoeffsF32::design(params.rate, params.highpass_hz).unwrap();
         let mut filter = HighpassF32::new(coeffs);
         let samples: Vec<f32> = (0..500)
             .map(|n| ((n * 7919) % 2001 - 1000) as f32)

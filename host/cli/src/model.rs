@@ -8,7 +8,7 @@ use myogrip_shared::emg::{Calibrator, FeatureParams, MAX_CHANNELS, PAPER_EMGMAX}
 use myogrip_shared::joints::{JOINTS, TOUCH_COUNT};
 use myogrip_shared::model::{CRC_LEN, Header, JointTable, Model, TimeBase, WeightFormat};
 
-use myogrip_world::emg_data::files::{parse_csv, rate_to_mhz};
+use myogrip_world::emg_data::files::{parse_csv, rate_from_hz};
 use myogrip_world::files;
 use myogrip_world::model_file::random_model;
 
@@ -92,7 +92,7 @@ fn upgrade(args: &UpgradeArgs) -> anyhow::Result<()> {
 
 fn init(args: &InitArgs) -> anyhow::Result<()> {
     let mut features = FeatureParams::paper_default(args.channels);
-    features.rate_mhz = rate_to_mhz(args.rate)?;
+    features.rate = rate_from_hz(args.rate)?;
     features.emgmax = args.emgmax;
     if let Some(path) = &args.calibrate {
         features = calibrate(path, features)?;
@@ -127,7 +127,7 @@ fn calibrate(path: &Path, features: FeatureParams) -> anyhow::Result<FeaturePara
         );
     }
     let features = FeatureParams {
-        rate_mhz: features.rate_mhz,
+        rate: features.rate,
         emgmax: features.emgmax,
         ..FeatureParams::paper_default(channels as u8)
     };
@@ -267,12 +267,8 @@ impl Report {
         );
         println!("parameters      {}", t.param_count());
         println!(
-            "features        rate {} Hz, TEMG {}, {} channels, high-pass {} Hz, emgmax {}",
-            rate_hz(f.rate_mhz),
-            f.temg,
-            f.channels,
-            f.highpass_hz,
-            f.emgmax
+            "features        rate {}, TEMG {}, {} channels, high-pass {} Hz, emgmax {}",
+            f.rate, f.temg, f.channels, f.highpass_hz, f.emgmax
         );
         println!(
             "iemgmax         {:?}",
@@ -347,7 +343,7 @@ impl Report {
             },
             "param_count": m.topology.param_count(),
             "features": {
-                "rate_mhz": f.rate_mhz,
+                "rate_mhz": f.rate.get(),
                 "temg": f.temg,
                 "channels": f.channels,
                 "highpass_hz": f.highpass_hz,
@@ -366,10 +362,6 @@ impl Report {
             "layers": layers,
         })
     }
-}
-
-fn rate_hz(rate_mhz: u32) -> String {
-    format!("{}.{:03}", rate_mhz / 1000, rate_mhz % 1000)
 }
 
 fn time_base_name(t: TimeBase) -> &'static str {

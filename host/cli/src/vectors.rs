@@ -137,7 +137,7 @@ fn replay(
 ) -> anyhow::Result<(String, String, String, String)> {
     let model = Model::decode(model_bytes).map_err(|e| anyhow!("decoding: {e}"))?;
     let mut extractor = FeatureExtractor::new(&model.features).map_err(|e| anyhow!("{e}"))?;
-    let mut schedule = TickSchedule::new(model.features.rate_mhz, model.control_period_us)
+    let mut schedule = TickSchedule::new(model.features.rate, model.control_period_us)
         .map_err(|e| anyhow!("schedule: {e:?}"))?;
     let mut network = NetworkQ::new(model.topology, model.quant_weights())
         .map_err(|e| anyhow!("network: {e:?}"))?;

@@ -77,11 +77,7 @@ fn ticks_follow_the_schedule_closed_form() {
     let ticks = read_csv("ticks.csv");
     assert_eq!(ticks.len(), 150);
     for tick in &ticks {
-        let n = tick_sample_index(
-            model.features.rate_mhz,
-            model.control_period_us,
-            tick[0] as u64,
-        );
+        let n = tick_sample_index(model.features.rate, model.control_period_us, tick[0] as u64);
         assert_eq!(tick[1] as u64, n);
     }
 }

@@ -5,6 +5,7 @@ use std::path::{Path, PathBuf};
 
 use myogrip_shared::emg::{CalibrationStatistic, FeatureParams, tick_sample_index};
 use myogrip_shared::model::TimeBase;
+use myogrip_shared::units::MilliHertz;
 use myogrip_world::emg_data::files::load_recording;
 use myogrip_world::emg_data::{Dataset, EmgInputs, Motion, MotionBlock, Sequence, Unit, prepare};
 
@@ -49,7 +50,7 @@ fn files_alternate_from_grasp_and_channels_are_selected() {
     )
     .unwrap();
     assert_eq!(rec.channels, 2);
-    assert_eq!(rec.rate_mhz, 1_000_000);
+    assert_eq!(rec.rate, MilliHertz::new(1_000_000));
     // G1, O1, G2, G3 (the open list ran out).
     let expected = [
         (Motion::Grasp, 0, 50),
@@ -128,7 +129,7 @@ fn short_recordings_are_cycled_with_a_note_in_both_time_bases() {
         ]
     );
     let mut base = FeatureParams::paper_default(2);
-    base.rate_mhz = 1_000_000;
+    base.rate = MilliHertz::new(1_000_000);
     // Paper base: dataset 1 holds 100 grasp and 60 open windows; sequence 2 reads 750 and 450.
     let paper = prepare(
         &rec,
@@ -159,7 +160,10 @@ fn short_recordings_are_cycled_with_a_note_in_both_time_bases() {
     let held = paper.heldout_env2.sources();
     assert_eq!((held[0], held[750]), (500, 1300));
     // Realtime at 1 kHz and 10 ms: exactly 10 samples per step.
-    assert_eq!(tick_sample_index(1_000_000, 10_000, 750), 7500);
+    assert_eq!(
+        tick_sample_index(MilliHertz::new(1_000_000), 10_000, 750),
+        7500
+    );
     let rt = EmgInputs::build(
         &rec,
         &paper.params,

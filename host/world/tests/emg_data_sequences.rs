@@ -4,6 +4,7 @@ use myogrip_shared::emg::{
     CalibrationStatistic, FeatureExtractor, FeatureParams, MAX_CHANNELS, tick_sample_index,
 };
 use myogrip_shared::model::TimeBase;
+use myogrip_shared::units::MilliHertz;
 use myogrip_world::emg_data::layout::dataset_ranges;
 use myogrip_world::emg_data::synthetic::{self, Participant, SyntheticOptions, traits};
 use myogrip_world::emg_data::{
@@ -63,7 +64,7 @@ fn indexed_recording() -> EmgRecording {
         })
         .collect();
     EmgRecording {
-        rate_mhz: 2_667_683,
+        rate: MilliHertz::new(2_667_683),
         channels: 1,
         samples: (0..16_000)
             .map(|n| {
@@ -112,7 +113,7 @@ fn dataset_split_is_the_papers_in_order_halves() {
 fn uneven_blocks_split_on_whole_windows() {
     // Grasp: 23 samples = 4 windows (+3 unused) → 2 + 2 windows; open: 7 = 1 window → 0 + 1.
     let rec = EmgRecording {
-        rate_mhz: 1_000_000,
+        rate: MilliHertz::new(1_000_000),
         channels: 1,
         samples: vec![[0; MAX_CHANNELS]; 30],
         blocks: vec![
@@ -140,7 +141,7 @@ fn uneven_blocks_split_on_whole_windows() {
     assert_eq!(spans(Dataset::One, Motion::Open), []);
     assert_eq!(spans(Dataset::Two, Motion::Open), [(23, 28)]);
     let mut params = FeatureParams::paper_default(1);
-    params.rate_mhz = 1_000_000;
+    params.rate = MilliHertz::new(1_000_000);
     let err = EmgInputs::build(
         &rec,
         &params,
@@ -231,7 +232,7 @@ fn realtime_steps_see_the_extractor_at_the_tick_sample() {
     )
     .unwrap();
     let sources = inputs.sources();
-    let n = |k: u64| tick_sample_index(params.rate_mhz, PERIOD_US, k) as usize;
+    let n = |k: u64| tick_sample_index(params.rate, PERIOD_US, k) as usize;
     assert_eq!(sources.len(), n(1200));
     // Order within a motion: the j-th sample of a motion is the j-th (cyclically) of its
     // dataset-2 blocks: block b of the motion starts at 8000 + 2000·b (+1000 for open).
@@ -353,7 +354,7 @@ fn participants_are_deterministic_and_have_their_channels() {
         let rec = synthetic::recording_with(p, 9, &options);
         rec.validate().unwrap();
         assert_eq!(rec.channels, expected);
-        assert_eq!(rec.rate_mhz, 2_667_683);
+        assert_eq!(rec.rate, MilliHertz::new(2_667_683));
         assert_eq!(rec.samples.len(), 400);
         assert_eq!(rec, synthetic::recording_with(p, 9, &options));
         assert_ne!(

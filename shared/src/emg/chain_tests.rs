@@ -47,7 +47,7 @@ fn lsb_per_count(params: &FeatureParams, ch: usize) -> f64 {
 /// from a per-sample rounding error to the output (≈ 85 at 50 Hz / 2667.683 Hz, growing as
 /// (rate/fc)²; 1 with the filter off).
 fn feedback_gain(params: &FeatureParams) -> f64 {
-    let Some(c) = HighpassCoeffsF32::design(params.rate_mhz, params.highpass_hz).unwrap() else {
+    let Some(c) = HighpassCoeffsF32::design(params.rate, params.highpass_hz).unwrap() else {
         return 1.0;
     };
     let (a1, a2) = (f64::from(c.a1), f64::from(c.a2));

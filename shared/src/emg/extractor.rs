@@ -62,7 +62,7 @@ impl FeatureExtractor {
     /// Validates `params` and precomputes the filter and the per-channel multipliers.
     pub fn new(params: &FeatureParams) -> Result<Self, FeatureParamsError> {
         params.validate()?;
-        let coeffs = HighpassQ30::design(params.rate_mhz, params.highpass_hz)?;
+        let coeffs = HighpassQ30::design(params.rate, params.highpass_hz)?;
         let scaler = FrameScaler::new(params);
         Ok(FeatureExtractor {
             channels: params.used_channels(),
@@ -242,7 +242,7 @@ impl FeatureExtractorF32 {
     /// Validates `params` and designs the f32 filter.
     pub fn new(params: &FeatureParams) -> Result<Self, FeatureParamsError> {
         params.validate()?;
-        let coeffs = HighpassCoeffsF32::design(params.rate_mhz, params.highpass_hz)?;
+        let coeffs = HighpassCoeffsF32::design(params.rate, params.highpass_hz)?;
         Ok(FeatureExtractorF32 {
             channels: params.used_channels(),
             temg: params.temg,

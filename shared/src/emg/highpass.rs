@@ -4,6 +4,7 @@
 //! [`crate::emg`].
 
 use super::FeatureParamsError;
+use crate::units::MilliHertz;
 
 /// Fractional bits of the fixed-point coefficients (Q2.30 in `i32`, range [-2, 2)).
 pub const HP_COEFF_FRAC_BITS: u32 = 30;
@@ -16,7 +17,8 @@ pub const FILTERED_MAX: i32 = (1 << 29) - 1;
 pub const MAX_RATE_PER_CUTOFF: u32 = 1000;
 
 /// `cutoff_hz` is 0 (off) or in `[rate / MAX_RATE_PER_CUTOFF, rate / 4]`.
-pub(super) fn check_cutoff(rate_mhz: u32, cutoff_hz: u16) -> Result<(), FeatureParamsError> {
+pub(super) fn check_cutoff(rate: MilliHertz, cutoff_hz: u16) -> Result<(), FeatureParamsError> {
+    let rate_mhz = rate.get();
     if cutoff_hz == 0 {
         return Ok(());
     }
@@ -44,14 +46,14 @@ pub(super) fn check_cutoff(rate_mhz: u32, cutoff_hz: u16) -> Result<(), FeatureP
 
 /// The validated design both arithmetics quantise: `None` when the filter is off.
 fn checked_design(
-    rate_mhz: u32,
+    rate: MilliHertz,
     cutoff_hz: u16,
 ) -> Result<Option<(f64, f64, f64)>, FeatureParamsError> {
-    if rate_mhz == 0 {
+    if rate.get() == 0 {
         return Err(FeatureParamsError::ZeroRate);
     }
-    check_cutoff(rate_mhz, cutoff_hz)?;
-    Ok((cutoff_hz != 0).then(|| design_f64(rate_mhz, cutoff_hz)))
+    check_cutoff(rate, cutoff_hz)?;
+    Ok((cutoff_hz != 0).then(|| design_f64(rate.get(), cutoff_hz)))
 }
 
 /// Ideal coefficients `(b0, a1, a2)` of `H(z) = b0 (1 - 2z⁻¹ + z⁻²) / (1 + a1 z⁻¹ + a2 z⁻²)`,
@@ -147,9 +149,9 @@ pub struct HighpassQ30 {
 }
 
 impl HighpassQ30 {
-    /// The filter for `rate_mhz` and `cutoff_hz`; `None` when `cutoff_hz` is 0 (off).
-    pub fn design(rate_mhz: u32, cutoff_hz: u16) -> Result<Option<Self>, FeatureParamsError> {
-        let Some((b0, a1, a2)) = checked_design(rate_mhz, cutoff_hz)? else {
+    /// The filter for sampling `rate` and `cutoff_hz`; `None` when `cutoff_hz` is 0 (off).
+    pub fn design(rate: MilliHertz, cutoff_hz: u16) -> Result<Option<Self>, FeatureParamsError> {
+        let Some((b0, a1, a2)) = checked_design(rate, cutoff_hz)? else {
             return Ok(None);
         };
         Ok(Some(HighpassQ30 {
@@ -336,9 +338,9 @@ pub struct HighpassCoeffsF32 {
 }
 
 impl HighpassCoeffsF32 {
-    /// The filter for `rate_mhz` and `cutoff_hz`; `None` when `cutoff_hz` is 0 (off).
-    pub fn design(rate_mhz: u32, cutoff_hz: u16) -> Result<Option<Self>, FeatureParamsError> {
-        let Some((b0, a1, a2)) = checked_design(rate_mhz, cutoff_hz)? else {
+    /// The filter for sampling `rate` and `cutoff_hz`; `None` when `cutoff_hz` is 0 (off).
+    pub fn design(rate: MilliHertz, cutoff_hz: u16) -> Result<Option<Self>, FeatureParamsError> {
+        let Some((b0, a1, a2)) = checked_design(rate, cutoff_hz)? else {
             return Ok(None);
         };
         Ok(Some(HighpassCoeffsF32 {
@@ -454,7 +456,7 @@ mod tests {
         ]);
         for rate in [2_667_683u32, 1_000_000, 200_000, 4_000_000, 2_000_000] {
             for cut in 1..=(rate / 4000) as u16 {
-                if check_cutoff(rate, cut).is_ok() {
+                if check_cutoff(MilliHertz::new(rate), cut).is_ok() {
                     let fs = f64::from(rate) / 1000.0;
                     xs.push(core::f64::consts::PI * f64::from(cut) / fs);
                 }
@@ -472,7 +474,9 @@ mod tests {
     #[test]
     fn paper_coefficients_match_hand_computation() {
         // K = tan(π·50/2667.683) = 0.058951…, norm = 1 + √2K + K² = 1.086843…
-        let c = HighpassQ30::design(2_667_683, 50).unwrap().unwrap();
+        let c = HighpassQ30::design(MilliHertz::new(2_667_683), 50)
+            .unwrap()
+            .unwrap();
         let k = (core::f64::consts::PI * 50.0 / 2667.683).tan();
         let norm = 1.0 + 2f64.sqrt() * k + k * k;
         let q = |v: f64| (v * 2f64.powi(30)).round() as i32;
@@ -485,7 +489,7 @@ mod tests {
 
     #[test]
     fn off_is_a_pass_through() {
-        assert_eq!(HighpassQ30::design(2_667_683, 0), Ok(None));
+        assert_eq!(HighpassQ30::design(MilliHertz::new(2_667_683), 0), Ok(None));
         let mut hp = Highpass::new(None);
         for x in [i16::MIN, -1, 0, 7, i16::MAX] {
             assert_eq!(hp.process(x), i32::from(x) * 4096);
@@ -497,23 +501,31 @@ mod tests {
     #[test]
     fn rejects_invalid_cut_offs() {
         assert_eq!(
-            HighpassQ30::design(0, 50),
+            HighpassQ30::design(MilliHertz::new(0), 50),
             Err(FeatureParamsError::ZeroRate)
         );
         assert_eq!(
-            HighpassQ30::design(100_000, 50),
+            HighpassQ30::design(MilliHertz::new(100_000), 50),
             Err(FeatureParamsError::HighpassNotBelowNyquist { highpass_hz: 50 })
         );
         assert_eq!(
-            HighpassQ30::design(199_999, 50),
+            HighpassQ30::design(MilliHertz::new(199_999), 50),
             Err(FeatureParamsError::HighpassAboveQuarterRate { highpass_hz: 50 })
         );
-        assert!(HighpassQ30::design(200_000, 50).unwrap().is_some());
+        assert!(
+            HighpassQ30::design(MilliHertz::new(200_000), 50)
+                .unwrap()
+                .is_some()
+        );
         assert_eq!(
-            HighpassCoeffsF32::design(1_000_001, 1),
+            HighpassCoeffsF32::design(MilliHertz::new(1_000_001), 1),
             Err(FeatureParamsError::HighpassTooLow { highpass_hz: 1 })
         );
-        assert!(HighpassCoeffsF32::design(1_000_000, 1).unwrap().is_some());
+        assert!(
+            HighpassCoeffsF32::design(MilliHertz::new(1_000_000), 1)
+                .unwrap()
+                .is_some()
+        );
     }
 
     /// L1 norm of the impulse response of the ideal design, in f64.
@@ -559,7 +571,7 @@ mod tests {
             (200_000, 50),
             (1_000_000, 1),
         ] {
-            let c = HighpassQ30::design(rate, cut).unwrap();
+            let c = HighpassQ30::design(MilliHertz::new(rate), cut).unwrap();
             let mut hp = Highpass::new(c);
             let mut peak = 0i32;
             for n in 0..20_000 {
@@ -577,7 +589,7 @@ mod tests {
 
     #[test]
     fn fixed_filter_removes_dc_and_passes_the_emg_band() {
-        let c = HighpassQ30::design(2_667_683, 50).unwrap();
+        let c = HighpassQ30::design(MilliHertz::new(2_667_683), 50).unwrap();
         let mut hp = Highpass::new(c);
         let mut last = 0;
         for _ in 0..5000 {
@@ -606,13 +618,14 @@ mod tests {
 
     #[test]
     fn reset_clears_memory() {
-        let c = HighpassQ30::design(2_667_683, 50).unwrap();
+        let c = HighpassQ30::design(MilliHertz::new(2_667_683), 50).unwrap();
         let mut a = Highpass::new(c);
         let first = a.process(1000);
         a.process(-2000);
         a.reset();
         assert_eq!(a.process(1000), first);
-        let mut f = HighpassF32::new(HighpassCoeffsF32::design(2_667_683, 50).unwrap());
+        let mut f =
+            HighpassF32::new(HighpassCoeffsF32::design(MilliHertz::new(2_667_683), 50).unwrap());
         let first = f.process(1000.0);
         f.process(5.0);
         f.reset();
@@ -687,7 +700,11 @@ mod tests {
             (1_000_000, 1),
             (200_000, 50),
         ] {
-            sets.push(HighpassQ30::design(rate, cut).unwrap().unwrap());
+            sets.push(
+                HighpassQ30::design(MilliHertz::new(rate), cut)
+                    .unwrap()
+                    .unwrap(),
+            );
         }
         sets
     }
@@ -746,7 +763,9 @@ mod tests {
     fn kernel_equals_the_reference_formula_for_every_input_sum() {
         // Every x − 2·x1 + x2 from −131070 to 131070, at the largest coefficients and the
         // paper's filter, with feedback of both signs.
-        let paper = HighpassQ30::design(2_667_683, 50).unwrap().unwrap();
+        let paper = HighpassQ30::design(MilliHertz::new(2_667_683), 50)
+            .unwrap()
+            .unwrap();
         for c in [coefficient_sets()[0], paper] {
             for sum in -131_070i32..=131_070 {
                 let x1 = (-sum / 2).clamp(-32768, 32767);
@@ -799,7 +818,7 @@ mod tests {
             100_001,
         ] {
             for cut in 1..=(rate / 4000) as u16 {
-                let Ok(Some(c)) = HighpassQ30::design(rate, cut) else {
+                let Ok(Some(c)) = HighpassQ30::design(MilliHertz::new(rate), cut) else {
                     continue;
                 };
                 assert!((0..=1 << 30).contains(&c.b0()), "{rate} {cut}: {c:?}");

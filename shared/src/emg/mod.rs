@@ -73,6 +73,7 @@ pub mod schedule;
 #[cfg(test)]
 mod chain_tests;
 
+use crate::units::MilliHertz;
 pub use calibrate::{CalibrationError, CalibrationStatistic, Calibrator, IEMGMAX_FLOOR};
 pub use extractor::{FeatureExtractor, FeatureExtractorF32, PerChannel};
 pub use highpass::{
@@ -84,6 +85,7 @@ pub use iemg::{
     Multiplier, iemg_add_f32, iemg_sum_f32, iemg_term, iemg_term_of_magnitude, normalise_f32,
     scale_f32,
 };
+
 pub use schedule::{ScheduleError, TickSchedule, sample_time_us, tick_sample_index};
 
 /// Compile-time maximum of EMG channels (a model uses 1–8).
@@ -93,9 +95,8 @@ pub const MAX_CHANNELS: usize = 8;
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
 pub struct FeatureParams {
-    /// Sampling rate in millihertz (2_667_683 for 2667.683 Hz): integer so that the tick
-    /// schedule is exact integer arithmetic on every target.
-    pub rate_mhz: u32,
+    /// Sampling rate (2667.683 Hz in the paper).
+    pub rate: MilliHertz,
     /// Samples per iEMG window (TEMG).
     pub temg: u16,
     /// EMG channels in use, 1..=MAX_CHANNELS.
@@ -111,8 +112,8 @@ pub struct FeatureParams {
 
 /// Largest valid TEMG (see the module docs).
 pub const TEMG_MAX: u16 = 64;
-/// The paper's sampling rate, 2667.683 Hz (Table 1d), in mHz.
-pub const PAPER_RATE_MHZ: u32 = 2_667_683;
+/// The paper's sampling rate, 2667.683 Hz (Table 1d).
+pub const PAPER_RATE: MilliHertz = MilliHertz::new(2_667_683);
 /// The paper's iEMG window (Table 1c).
 pub const PAPER_TEMG: u16 = 5;
 /// The paper's software high-pass cut-off (Table 1d).
@@ -126,7 +127,7 @@ pub const DEFAULT_IEMGMAX: f32 = 1.0;
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
 pub enum FeatureParamsError {
-    /// `rate_mhz` is 0.
+    /// `rate` is 0.
     ZeroRate,
     /// `temg` is outside 1..=[`TEMG_MAX`].
     TemgOutOfRange {
@@ -214,7 +215,7 @@ impl FeatureParams {
             *value = DEFAULT_IEMGMAX;
         }
         FeatureParams {
-            rate_mhz: PAPER_RATE_MHZ,
+            rate: PAPER_RATE,
             temg: PAPER_TEMG,
             channels,
             highpass_hz: PAPER_HIGHPASS_HZ,
@@ -225,7 +226,7 @@ impl FeatureParams {
 
     /// Checks every field (rules on [`FeatureParamsError`]); the first failure is returned.
     pub fn validate(&self) -> Result<(), FeatureParamsError> {
-        if self.rate_mhz == 0 {
+        if self.rate.get() == 0 {
             return Err(FeatureParamsError::ZeroRate);
         }
         if self.temg == 0 || self.temg > TEMG_MAX {
@@ -250,7 +251,7 @@ impl FeatureParams {
                 return Err(FeatureParamsError::UnusedIemgmaxNotZero { channel });
             }
         }
-        highpass::check_cutoff(self.rate_mhz, self.highpass_hz)
+        highpass::check_cutoff(self.rate, self.highpass_hz)
     }
 
     /// Number of channels in use as an index bound, never above [`MAX_CHANNELS`].
@@ -268,7 +269,7 @@ mod params_tests {
         for channels in 1..=MAX_CHANNELS as u8 {
             let params = FeatureParams::paper_default(channels);
             assert_eq!(params.validate(), Ok(()));
-            assert_eq!(params.rate_mhz, 2_667_683);
+            assert_eq!(params.rate, MilliHertz::new(2_667_683));
             assert_eq!(params.temg, 5);
             assert_eq!(params.highpass_hz, 50);
             assert_eq!(params.emgmax, 8192);
@@ -286,7 +287,10 @@ mod params_tests {
             edit(&mut params);
             assert_eq!(params.validate(), Err(expected), "{params:?}");
         };
-        check(|p| p.rate_mhz = 0, FeatureParamsError::ZeroRate);
+        check(
+            |p| p.rate = MilliHertz::new(0),
+            FeatureParamsError::ZeroRate,
+        );
         check(
             |p| p.temg = 0,
             FeatureParamsError::TemgOutOfRange { temg: 0 },
@@ -356,7 +360,7 @@ mod params_tests {
         params.highpass_hz = 0;
         assert_eq!(params.validate(), Ok(()));
         // 200 Hz armband, 50 Hz high-pass (a quarter of the rate).
-        params.rate_mhz = 200_000;
+        params.rate = MilliHertz::new(200_000);
         params.highpass_hz = 50;
         assert_eq!(params.validate(), Ok(()));
         params.highpass_hz = 51;

@@ -11,6 +11,8 @@
 //! [`tick_sample_index`] computes it directly. At 2667.683 Hz and 10 ms a tick falls every
 //! 26.67683 samples on average (26 or 27).
 
+use crate::units::MilliHertz;
+
 /// The shipped control period, 10 ms (docs/method.md §6.1).
 pub const DEFAULT_CONTROL_PERIOD_US: u32 = 10_000;
 
@@ -43,10 +45,11 @@ impl core::fmt::Display for ScheduleError {
 
 impl core::error::Error for ScheduleError {}
 
-/// The time of sample `n` (1-based) in µs since sampling began, `n · 10⁹ / rate_mhz`
-/// rounded down: the clock every simulated board and the SIL controller give the core.
-/// A zero rate counts as 1 mHz; saturates at `u64::MAX` (unreachable, as above).
-pub fn sample_time_us(rate_mhz: u32, n: u64) -> u64 {
+/// The time of sample `n` (1-based) in µs since sampling began at `rate`, `n · 10⁹ /
+/// rate_mhz` rounded down: the clock every simulated board and the SIL controller give the
+/// core. A zero rate counts as 1 mHz; saturates at `u64::MAX` (unreachable, as above).
+pub fn sample_time_us(rate: MilliHertz, n: u64) -> u64 {
+    let rate_mhz = rate.get();
     // n = q·rate + r: n·10⁹/rate = q·10⁹ + r·10⁹/rate, with r·10⁹ < 2⁶², so no u128
     // division (a Cortex-M image would link one for it).
     let rate = u64::from(rate_mhz.max(1));
@@ -57,8 +60,8 @@ pub fn sample_time_us(rate_mhz: u32, n: u64) -> u64 {
 
 /// `n_k`, the 1-based sample on which tick `k` fires (0 for `k = 0`); saturates at
 /// `u64::MAX` (unreachable: 2⁶⁴ samples are millennia at any rate).
-pub fn tick_sample_index(rate_mhz: u32, period_us: u32, k: u64) -> u64 {
-    let step = u128::from(period_us) * u128::from(rate_mhz);
+pub fn tick_sample_index(rate: MilliHertz, period_us: u32, k: u64) -> u64 {
+    let step = u128::from(period_us) * u128::from(rate.get());
     let total = u128::from(k) * step;
     let n = total.div_ceil(u128::from(PER_SAMPLE));
     u64::try_from(n).unwrap_or(u64::MAX)
@@ -73,7 +76,7 @@ pub fn tick_sample_index(rate_mhz: u32, period_us: u32, k: u64) -> u64 {
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
 pub struct TickSchedule {
-    rate_mhz: u32,
+    rate: MilliHertz,
     period_us: u32,
     /// `Q = step / 10⁹` (≥ 1: `step ≥ 10⁹`).
     step_samples: u64,
@@ -89,10 +92,10 @@ pub struct TickSchedule {
 }
 
 impl TickSchedule {
-    /// The schedule of ticks every `period_us` microseconds over samples at `rate_mhz`
-    /// millihertz, before the first sample; refused if either is 0 or the period is
-    /// shorter than one sample.
-    pub fn new(rate_mhz: u32, period_us: u32) -> Result<Self, ScheduleError> {
+    /// The schedule of ticks every `period_us` microseconds over samples at `rate`, before
+    /// the first sample; refused if either is 0 or the period is shorter than one sample.
+    pub fn new(rate: MilliHertz, period_us: u32) -> Result<Self, ScheduleError> {
+        let rate_mhz = rate.get();
         if rate_mhz == 0 {
             return Err(ScheduleError::ZeroRate);
         }
@@ -104,7 +107,7 @@ impl TickSchedule {
             return Err(ScheduleError::PeriodShorterThanSample);
         }
         let mut s = TickSchedule {
-            rate_mhz,
+            rate,
             period_us,
             step_samples: step / PER_SAMPLE,
             // < 10⁹: fits u32.
@@ -172,7 +175,7 @@ impl TickSchedule {
 
     /// [`tick_sample_index`] for this schedule's rate and period.
     pub fn tick_sample_index(&self, k: u64) -> u64 {
-        tick_sample_index(self.rate_mhz, self.period_us, k)
+        tick_sample_index(self.rate, self.period_us, k)
     }
 
     /// Back to before the first sample.
@@ -190,12 +193,15 @@ mod tests {
     #[test]
     fn sample_times_follow_the_rate_and_round_down() {
         // 2667.683 Hz: one sample lasts 374.857… µs.
-        assert_eq!(sample_time_us(2_667_683, 0), 0);
-        assert_eq!(sample_time_us(2_667_683, 1), 374);
-        assert_eq!(sample_time_us(2_667_683, 2_667_683), 1_000_000_000);
-        assert_eq!(sample_time_us(1_000_000, 3), 3_000);
-        assert_eq!(sample_time_us(0, 1), 1_000_000_000);
-        assert_eq!(sample_time_us(1, u64::MAX), u64::MAX);
+        assert_eq!(sample_time_us(MilliHertz::new(2_667_683), 0), 0);
+        assert_eq!(sample_time_us(MilliHertz::new(2_667_683), 1), 374);
+        assert_eq!(
+            sample_time_us(MilliHertz::new(2_667_683), 2_667_683),
+            1_000_000_000
+        );
+        assert_eq!(sample_time_us(MilliHertz::new(1_000_000), 3), 3_000);
+        assert_eq!(sample_time_us(MilliHertz::new(0), 1), 1_000_000_000);
+        assert_eq!(sample_time_us(MilliHertz::new(1), u64::MAX), u64::MAX);
         // The split is exact: the same as the u128 formula.
         for (rate, n) in [
             (2_667_683u32, 123_456_789u64),
@@ -204,7 +210,7 @@ mod tests {
         ] {
             let wide = u128::from(n) * 1_000_000_000 / u128::from(rate);
             assert_eq!(
-                u128::from(sample_time_us(rate, n)),
+                u128::from(sample_time_us(MilliHertz::new(rate), n)),
                 wide.min(u128::from(u64::MAX))
             );
         }
@@ -213,17 +219,17 @@ mod tests {
     #[test]
     fn a_tick_fires_on_the_first_sample_whose_time_reaches_it() {
         for k in 1..200u64 {
-            let n = tick_sample_index(2_667_683, DEFAULT_CONTROL_PERIOD_US, k);
+            let n = tick_sample_index(MilliHertz::new(2_667_683), DEFAULT_CONTROL_PERIOD_US, k);
             let due = k * u64::from(DEFAULT_CONTROL_PERIOD_US);
             // Sample n is at or after the tick's time (exactly: n·10⁹ ≥ k·period·rate), n − 1
             // before it.
             assert!(u128::from(n) * 1_000_000_000 >= u128::from(due) * 2_667_683);
-            assert!(sample_time_us(2_667_683, n - 1) < due);
+            assert!(sample_time_us(MilliHertz::new(2_667_683), n - 1) < due);
         }
     }
 
     fn agree_over(rate_mhz: u32, period_us: u32, samples: u64) -> TickSchedule {
-        let mut s = TickSchedule::new(rate_mhz, period_us).unwrap();
+        let mut s = TickSchedule::new(MilliHertz::new(rate_mhz), period_us).unwrap();
         let mut next = s.tick_sample_index(1);
         for n in 1..=samples {
             let tick = s.on_sample();
@@ -258,35 +264,48 @@ mod tests {
         let s = agree_over(100_000, 10_000, 1000);
         assert_eq!(s.ticks(), 1000);
         assert_eq!(
-            TickSchedule::new(100_000, 9_999),
+            TickSchedule::new(MilliHertz::new(100_000), 9_999),
             Err(ScheduleError::PeriodShorterThanSample)
         );
-        assert_eq!(TickSchedule::new(0, 10_000), Err(ScheduleError::ZeroRate));
-        assert_eq!(TickSchedule::new(1, 0), Err(ScheduleError::ZeroPeriod));
+        assert_eq!(
+            TickSchedule::new(MilliHertz::new(0), 10_000),
+            Err(ScheduleError::ZeroRate)
+        );
+        assert_eq!(
+            TickSchedule::new(MilliHertz::new(1), 0),
+            Err(ScheduleError::ZeroPeriod)
+        );
     }
 
     #[test]
     fn mean_samples_per_tick_is_exact() {
         // n_k / k → period · rate: 26.67683 at 2667.683 Hz / 10 ms, exactly at k = 10⁵.
-        assert_eq!(tick_sample_index(2_667_683, 10_000, 100_000), 2_667_683);
-        assert_eq!(tick_sample_index(2_667_683, 10_000, 1), 27);
-        assert_eq!(tick_sample_index(2_667_683, 10_000, 2), 54); // 53.35 → 54
-        assert_eq!(tick_sample_index(2_667_683, 10_000, 3), 81); // 80.03 → 81
-        assert_eq!(tick_sample_index(2_667_683, 10_000, 0), 0);
+        assert_eq!(
+            tick_sample_index(MilliHertz::new(2_667_683), 10_000, 100_000),
+            2_667_683
+        );
+        assert_eq!(tick_sample_index(MilliHertz::new(2_667_683), 10_000, 1), 27);
+        assert_eq!(tick_sample_index(MilliHertz::new(2_667_683), 10_000, 2), 54); // 53.35 → 54
+        assert_eq!(tick_sample_index(MilliHertz::new(2_667_683), 10_000, 3), 81); // 80.03 → 81
+        assert_eq!(tick_sample_index(MilliHertz::new(2_667_683), 10_000, 0), 0);
         let k = 1u64 << 40;
-        let mean = tick_sample_index(2_667_683, 10_000, k) as f64 / k as f64;
+        let mean = tick_sample_index(MilliHertz::new(2_667_683), 10_000, k) as f64 / k as f64;
         assert!((mean - 26.676_83).abs() < 1e-9, "{mean}");
-        assert_eq!(tick_sample_index(200_000, 10_000, 7), 14);
-        assert_eq!(tick_sample_index(1_000_000, 10_000, 7), 70);
+        assert_eq!(tick_sample_index(MilliHertz::new(200_000), 10_000, 7), 14);
+        assert_eq!(tick_sample_index(MilliHertz::new(1_000_000), 10_000, 7), 70);
         // Extreme parameters neither overflow nor panic.
-        assert_eq!(tick_sample_index(u32::MAX, u32::MAX, u64::MAX), u64::MAX);
-        let mut s = TickSchedule::new(u32::MAX, u32::MAX).unwrap();
+        assert_eq!(
+            tick_sample_index(MilliHertz::new(u32::MAX), u32::MAX, u64::MAX),
+            u64::MAX
+        );
+        let mut s = TickSchedule::new(MilliHertz::new(u32::MAX), u32::MAX).unwrap();
         assert!(!s.on_sample());
     }
 
     #[test]
     fn gaps_are_26_or_27_samples_and_reset_restarts() {
-        let mut s = TickSchedule::new(2_667_683, DEFAULT_CONTROL_PERIOD_US).unwrap();
+        let mut s =
+            TickSchedule::new(MilliHertz::new(2_667_683), DEFAULT_CONTROL_PERIOD_US).unwrap();
         let mut last = 0;
         for n in 1..=100_000u64 {
             if s.on_sample() {
@@ -305,7 +324,7 @@ mod tests {
     fn countdown_crosses_its_word_boundary() {
         // 2³² and more samples per tick only with absurd parameters, so the high word is
         // tested by starting a countdown near the boundary: 2³² + 1 samples to go.
-        let mut s = TickSchedule::new(u32::MAX, u32::MAX).unwrap();
+        let mut s = TickSchedule::new(MilliHertz::new(u32::MAX), u32::MAX).unwrap();
         s.countdown_high = 1;
         s.countdown_low = 1;
         assert_eq!(s.countdown(), (1 << 32) + 1);
@@ -329,7 +348,8 @@ mod tests {
 
     #[test]
     fn samples_counts_every_sample_between_ticks() {
-        let mut s = TickSchedule::new(2_667_683, DEFAULT_CONTROL_PERIOD_US).unwrap();
+        let mut s =
+            TickSchedule::new(MilliHertz::new(2_667_683), DEFAULT_CONTROL_PERIOD_US).unwrap();
         for n in 1..=1_000u64 {
             s.on_sample();
             assert_eq!(s.samples(), n);

@@ -153,7 +153,7 @@ where
         compat::check(&model, &self.config).map_err(SlotStatus::Incompatible)?;
         let extractor = FeatureExtractor::new(&model.features)
             .map_err(|e| SlotStatus::ModelInvalid(ModelError::FeatureParams(e)))?;
-        let schedule = TickSchedule::new(model.features.rate_mhz, model.control_period_us)
+        let schedule = TickSchedule::new(model.features.rate, model.control_period_us)
             .map_err(|_| SlotStatus::Incompatible(Incompatibility::Schedule))?;
         // Last of the checks: it writes the packed weights only once it cannot fail (every
         // model that fits the buffer fits `packed`), so a refusal keeps the running model.
@@ -202,5 +202,5 @@ where
 /// The schedule without a model: the device's rate, the default 10 ms period (`None` only
 /// for a device rate of 0, a board bug: then nothing ticks and the watchdog resets).
 pub(super) fn idle_schedule(config: &DeviceConfig) -> Option<TickSchedule> {
-    TickSchedule::new(config.rate_mhz, DEFAULT_CONTROL_PERIOD_US).ok()
+    TickSchedule::new(config.rate, DEFAULT_CONTROL_PERIOD_US).ok()
 }

@@ -2,6 +2,7 @@
 
 use myogrip_shared::emg::TickSchedule;
 use myogrip_shared::model::{JointTable, Model, TimeBase};
+use myogrip_shared::units::MilliHertz;
 
 /// The device the controller runs on, fixed by its board.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -9,8 +10,8 @@ use myogrip_shared::model::{JointTable, Model, TimeBase};
 pub struct DeviceConfig {
     /// EMG channels the ADC converts per sample (a model may use the first few).
     pub adc_channels: u8,
-    /// The ADC's achieved sampling rate in mHz (not the nominal one).
-    pub rate_mhz: u32,
+    /// The ADC's achieved sampling rate (not the nominal one).
+    pub rate: MilliHertz,
     /// Shortest control period the MCU can honour (a tick must finish well inside it).
     pub min_control_period_us: u32,
     /// Joint-target rate limit, cdeg/s ([`super::safety::MAX_TARGET_RATE_CDEG_PER_S`] by
@@ -32,7 +33,7 @@ impl DeviceConfig {
     /// The paper's front end: 3 channels at 2667.683 Hz, default limits.
     pub const PAPER: DeviceConfig = DeviceConfig {
         adc_channels: 3,
-        rate_mhz: myogrip_shared::emg::PAPER_RATE_MHZ,
+        rate: myogrip_shared::emg::PAPER_RATE,
         min_control_period_us: DEFAULT_MIN_CONTROL_PERIOD_US,
         max_target_rate_cdeg_per_s: super::safety::MAX_TARGET_RATE_CDEG_PER_S,
     };
@@ -51,13 +52,14 @@ pub fn check(model: &Model<'_>, config: &DeviceConfig) -> Result<(), Incompatibi
         return Err(Incompatibility::TooManyChannels);
     }
     // |model − device| · 10⁶ ≤ tol · device, exact in u64.
-    let diff = u64::from(f.rate_mhz.abs_diff(config.rate_mhz));
-    if diff * 1_000_000 > u64::from(RATE_TOLERANCE_PPM) * u64::from(config.rate_mhz) {
+    let (model_mhz, device_mhz) = (f.rate.get(), config.rate.get());
+    let diff = u64::from(model_mhz.abs_diff(device_mhz));
+    if diff * 1_000_000 > u64::from(RATE_TOLERANCE_PPM) * u64::from(device_mhz) {
         return Err(Incompatibility::RateMismatch);
     }
     // temg / rate ≤ period ⇔ temg · 10⁹ ≤ period_us · rate_mhz.
     let window = u64::from(f.temg) * 1_000_000_000;
-    if window > u64::from(model.control_period_us) * u64::from(f.rate_mhz) {
+    if window > u64::from(model.control_period_us) * u64::from(model_mhz) {
         return Err(Incompatibility::WindowLongerThanTick);
     }
     if model.control_period_us < config.min_control_period_us {
@@ -66,7 +68,7 @@ pub fn check(model: &Model<'_>, config: &DeviceConfig) -> Result<(), Incompatibi
     if model.joints != JointTable::DEFAULT {
         return Err(Incompatibility::JointTableMismatch);
     }
-    if TickSchedule::new(f.rate_mhz, model.control_period_us).is_err() {
+    if TickSchedule::new(f.rate, model.control_period_us).is_err() {
         return Err(Incompatibility::Schedule);
     }
     Ok(())

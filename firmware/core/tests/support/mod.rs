@@ -14,12 +14,13 @@ use myogrip_shared::protocol::{
     HandHeartbeat, JointAngles, Message, NodeState, PROTOCOL_VERSION, RawFrame, Touch, TouchMask,
     decode,
 };
+use myogrip_shared::units::MilliHertz;
 
 /// 16 KiB of flash, 8-byte writes (STM32G4), 2 KiB pages: two 8 KiB slots.
 pub type Flash = SimFlash<16384, 8, 2048>;
 pub type Device = Controller<SimBus, Flash, SimWatchdog>;
 
-pub const RATE_MHZ: u32 = 2_667_683;
+pub const RATE: MilliHertz = MilliHertz::new(2_667_683);
 
 /// The device of the tests: the paper's front end.
 pub fn config() -> DeviceConfig {
@@ -42,7 +43,7 @@ pub fn boot_with(flash: Flash, config: DeviceConfig, now_us: u64) -> Device {
 
 /// Time of 1-based sample `n` at the paper rate, µs (rounded down).
 pub fn sample_time_us(n: u64) -> u64 {
-    myogrip_shared::emg::sample_time_us(RATE_MHZ, n)
+    myogrip_shared::emg::sample_time_us(RATE, n)
 }
 
 /// Everything the controller sent since the last call, decoded.

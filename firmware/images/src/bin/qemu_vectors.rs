@@ -179,7 +179,7 @@ fn run_chain(v: Vectors, mut check: impl FnMut(&Tick) -> Outcome) -> Result<u64,
     let model = ensure_ok!(Model::decode(v.model));
     let mut extractor = ensure_ok!(FeatureExtractor::new(&model.features));
     let mut schedule = ensure_ok!(TickSchedule::new(
-        model.features.rate_mhz,
+        model.features.rate,
         model.control_period_us
     ));
     let mut network = ensure_ok!(NetworkQ::new(model.topology, model.quant_weights()));

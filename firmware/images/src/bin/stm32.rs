@@ -20,10 +20,9 @@ use stm32f4xx_hal::pac::interrupt;
 /// This board's front end: 3 channels at the rate TIM2 actually produces.
 const DEVICE: DeviceConfig = DeviceConfig {
     adc_channels: adc::CHANNELS as u8,
-    rate_mhz: adc::ACHIEVED_RATE_MILLIHZ as u32,
+    rate: adc::ACHIEVED_RATE,
     ..DeviceConfig::PAPER
 };
-const _: () = assert!(adc::ACHIEVED_RATE_MILLIHZ <= u32::MAX as u64);
 
 #[cortex_m_rt::entry]
 fn main() -> ! {

@@ -6,7 +6,7 @@ use anyhow::bail;
 use clap::Args;
 
 use crate::emg_data::Participant;
-use crate::emg_data::files::rate_to_mhz;
+use crate::emg_data::files::rate_from_hz;
 use crate::emg_data::source::{DEFAULT_EMG_SEED, EmgSource};
 
 #[derive(Args, Debug, Clone)]
@@ -39,7 +39,7 @@ impl EmgArgs {
             None if !self.grasp.is_empty() => Ok(EmgSource::Files {
                 grasp: self.grasp.clone(),
                 open: self.open.clone(),
-                rate_mhz: rate_to_mhz(self.rate)?,
+                rate: rate_from_hz(self.rate)?,
                 channels: self.channels.clone(),
             }),
             None => bail!("give --participant A..F or --grasp FILE… --open FILE…"),

@@ -17,6 +17,7 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{Context, bail};
 use myogrip_shared::emg::MAX_CHANNELS;
+use myogrip_shared::units::MilliHertz;
 
 use super::{EmgRecording, Motion, MotionBlock};
 
@@ -30,7 +31,7 @@ pub fn load_recording(
     if grasp.is_empty() || open.is_empty() {
         bail!("a recording needs at least one --grasp file and one --open file");
     }
-    let rate_mhz = rate_to_mhz(rate_hz)?;
+    let rate = rate_from_hz(rate_hz)?;
     let mut order = Vec::new();
     for i in 0..grasp.len().max(open.len()) {
         if let Some(path) = grasp.get(i) {
@@ -41,7 +42,7 @@ pub fn load_recording(
         }
     }
     let mut recording = EmgRecording {
-        rate_mhz,
+        rate,
         channels: 0,
         samples: Vec::new(),
         blocks: Vec::new(),
@@ -130,14 +131,14 @@ pub struct CsvColumns {
     pub columns: Vec<Vec<f32>>,
 }
 
-/// A rate in Hz as the millihertz that `FeatureParams` stores (the unit of shared's
-/// filter design).
-pub fn rate_to_mhz(hz: f64) -> anyhow::Result<u32> {
+/// A rate given in Hz as the millihertz that `FeatureParams` stores (the unit of shared's
+/// filter design), rounded to the nearest mHz.
+pub fn rate_from_hz(hz: f64) -> anyhow::Result<MilliHertz> {
     let mhz = (hz * 1000.0).round();
     if !(1.0..=f64::from(u32::MAX)).contains(&mhz) {
         bail!("--rate {hz} Hz is outside 0.001..=4294967.295 Hz");
     }
-    Ok(mhz as u32)
+    Ok(MilliHertz::new(mhz as u32))
 }
 
 /// Parses a recording, keeping the `selection` columns (all when `None`). Errors name
@@ -287,8 +288,8 @@ mod tests {
 
     #[test]
     fn rate_conversion_is_checked() {
-        assert_eq!(rate_to_mhz(2667.683).unwrap(), 2_667_683);
-        assert!(rate_to_mhz(0.0001).is_err());
-        assert!(rate_to_mhz(5e6).is_err());
+        assert_eq!(rate_from_hz(2667.683).unwrap(), MilliHertz::new(2_667_683));
+        assert!(rate_from_hz(0.0001).is_err());
+        assert!(rate_from_hz(5e6).is_err());
     }
 }

@@ -157,7 +157,7 @@ impl EmgInputs {
         period_us: u32,
         cursors: &mut [MotionCursor],
     ) -> anyhow::Result<()> {
-        let mut schedule = TickSchedule::new(params.rate_mhz, period_us)
+        let mut schedule = TickSchedule::new(params.rate, period_us)
             .map_err(|e| anyhow!("control period {period_us} µs: {e}"))?;
         let mut extractor = FeatureExtractor::new(params).map_err(|e| anyhow!("{e}"))?;
         let steps = self.motions.len();
@@ -265,12 +265,12 @@ fn check_compatible(recording: &EmgRecording, params: &FeatureParams) -> anyhow:
             params.channels
         );
     }
-    if params.rate_mhz != recording.rate_mhz {
+    if params.rate != recording.rate {
         bail!(
             "{}: recorded at {} Hz, the feature parameters are for {} Hz",
             recording.source,
-            f64::from(recording.rate_mhz) / 1000.0,
-            f64::from(params.rate_mhz) / 1000.0
+            recording.rate.hz(),
+            params.rate.hz()
         );
     }
     Ok(())
@@ -288,7 +288,7 @@ fn too_short(
         .filter(|b| b.motion == motion)
         .map(|b| b.len)
         .sum();
-    let per_step = match recording.rate_mhz {
+    let per_step = match recording.rate.get() {
         0 => 0.0,
         rate => f64::from(rate) / 100_000.0,
     };

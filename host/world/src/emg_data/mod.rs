@@ -53,6 +53,7 @@ pub use synthetic::Participant;
 
 use anyhow::bail;
 use myogrip_shared::emg::MAX_CHANNELS;
+use myogrip_shared::units::MilliHertz;
 
 /// The motion the user performs while the EMG is measured: ϕ(t) of the fitness.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
@@ -142,8 +143,8 @@ pub struct MotionBlock {
 /// Raw EMG in recorded order, cut into motion blocks.
 #[derive(Clone, Debug, PartialEq)]
 pub struct EmgRecording {
-    /// Sampling rate in mHz (as `FeatureParams::rate_mhz`).
-    pub rate_mhz: u32,
+    /// Sampling rate (as `FeatureParams::rate`).
+    pub rate: MilliHertz,
     /// Channels in use, 1..=MAX_CHANNELS.
     pub channels: u8,
     /// One row per sample, ADC counts; entries past `channels` are 0.
@@ -164,7 +165,7 @@ impl EmgRecording {
                 self.channels
             );
         }
-        if self.rate_mhz == 0 {
+        if self.rate.get() == 0 {
             bail!("{}: sampling rate 0", self.source);
         }
         let mut next = 0;
@@ -213,6 +214,6 @@ impl EmgRecording {
 
     /// Duration of `samples` samples at this recording's rate, seconds.
     pub fn seconds(&self, samples: usize) -> f64 {
-        samples as f64 * 1000.0 / f64::from(self.rate_mhz)
+        samples as f64 / self.rate.hz()
     }
 }

@@ -5,6 +5,7 @@ use std::path::PathBuf;
 
 use anyhow::Context;
 use myogrip_shared::emg::FeatureParams;
+use myogrip_shared::units::MilliHertz;
 use serde::{Deserialize, Serialize};
 
 use crate::emg_data::files::load_recording;
@@ -24,8 +25,9 @@ pub enum EmgSource {
     Files {
         grasp: Vec<PathBuf>,
         open: Vec<PathBuf>,
-        /// Sampling rate in mHz (exact, as the model stores it).
-        rate_mhz: u32,
+        /// Sampling rate (exact, as the model stores it).
+        #[serde(rename = "rate_mhz")]
+        rate: MilliHertz,
         channels: Option<Vec<String>>,
     },
 }
@@ -48,15 +50,10 @@ impl EmgSource {
             EmgSource::Files {
                 grasp,
                 open,
-                rate_mhz,
+                rate,
                 channels,
-            } => load_recording(
-                grasp,
-                open,
-                f64::from(*rate_mhz) / 1000.0,
-                channels.as_deref(),
-            )
-            .context("loading the --grasp/--open recordings")?,
+            } => load_recording(grasp, open, rate.hz(), channels.as_deref())
+                .context("loading the --grasp/--open recordings")?,
         };
         rec.validate()?;
         Ok(rec)
@@ -79,7 +76,7 @@ impl EmgSource {
 /// yet calibrated.
 pub fn base_params(rec: &EmgRecording) -> FeatureParams {
     FeatureParams {
-        rate_mhz: rec.rate_mhz,
+        rate: rec.rate,
         ..FeatureParams::paper_default(rec.channels)
     }
 }

@@ -43,7 +43,7 @@
 use std::f64::consts::TAU;
 
 use anyhow::bail;
-use myogrip_shared::emg::{MAX_CHANNELS, PAPER_RATE_MHZ, PAPER_TEMG};
+use myogrip_shared::emg::{MAX_CHANNELS, PAPER_RATE, PAPER_TEMG};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, StandardNormal, StandardUniform};
@@ -264,7 +264,7 @@ pub fn recording_with(
         .collect();
     let samples = generate(&traits, &blocks, options.hum, rng(participant, seed));
     EmgRecording {
-        rate_mhz: PAPER_RATE_MHZ,
+        rate: PAPER_RATE,
         channels: traits.channels,
         samples,
         blocks,
@@ -290,7 +290,7 @@ fn generate(
     hum: bool,
     mut rng: ChaCha8Rng,
 ) -> Vec<[i16; MAX_CHANNELS]> {
-    let fs = f64::from(PAPER_RATE_MHZ) / 1000.0;
+    let fs = PAPER_RATE.hz();
     let dt = 1.0 / fs;
     let total: usize = blocks.iter().map(|b| b.len).sum();
     let channels = usize::from(traits.channels);
@@ -433,7 +433,7 @@ mod tests {
 
     #[test]
     fn carrier_has_unit_variance_and_its_band() {
-        let fs = f64::from(PAPER_RATE_MHZ) / 1000.0;
+        let fs = PAPER_RATE.hz();
         let mut rng = ChaCha8Rng::seed_from_u64(7);
         let mut carrier = Carrier::new(fs);
         let n = 200_000;

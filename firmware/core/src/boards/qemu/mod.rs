@@ -75,7 +75,7 @@ pub struct EmgRows {
 
 /// Time of 1-based sample `n` at the board's ADC rate, µs (shared's formula).
 pub fn sample_time_us(n: u64) -> u64 {
-    myogrip_shared::emg::sample_time_us(DEVICE.rate_mhz, n)
+    myogrip_shared::emg::sample_time_us(DEVICE.rate, n)
 }
 
 /// Exit code of a HardFault (the runner reports it as a crash, not as a test count).

@@ -45,6 +45,10 @@ pub const TIMER_PERIOD_TICKS: u32 =
     ((TIMCLK1_HZ as u64 * 1000 + TARGET_RATE_MILLIHZ / 2) / TARGET_RATE_MILLIHZ) as u32;
 /// The rate the timer actually produces, in mHz (truncated).
 pub const ACHIEVED_RATE_MILLIHZ: u64 = TIMCLK1_HZ as u64 * 1000 / TIMER_PERIOD_TICKS as u64;
+/// [`ACHIEVED_RATE_MILLIHZ`] as the controller's [`DeviceConfig`](crate::controller::DeviceConfig) takes it.
+pub const ACHIEVED_RATE: myogrip_shared::units::MilliHertz =
+    myogrip_shared::units::MilliHertz::new(ACHIEVED_RATE_MILLIHZ as u32);
+const _: () = assert!(ACHIEVED_RATE_MILLIHZ <= u32::MAX as u64);
 /// |achieved − target| in parts per billion.
 pub const RATE_ERROR_PPB: u64 =
     ACHIEVED_RATE_MILLIHZ.abs_diff(TARGET_RATE_MILLIHZ) * 1_000_000_000 / TARGET_RATE_MILLIHZ;
