@@ -31,9 +31,8 @@ fn fault() -> impl Strategy<Value = Fault> {
 }
 
 fn angles() -> impl Strategy<Value = JointAngles> {
-    (0..JOINT_GROUPS as u8, any::<[i16; 4]>()).prop_map(|(g, centideg)| JointAngles {
-        group: JointGroup::new(g).expect("in range"),
-        centideg,
+    (0..JOINT_GROUPS as u8, any::<[i16; 4]>()).prop_map(|(g, centideg)| {
+        JointAngles::from_centideg(JointGroup::new(g).expect("in range"), centideg)
     })
 }
 

@@ -240,7 +240,7 @@ fn joint_helpers_follow_the_joint_order() {
     let frames = JointAngles::split(&all);
     for (g, frame) in frames.iter().enumerate() {
         assert_eq!(usize::from(frame.group.index()), g);
-        assert_eq!(frame.centideg, core::array::from_fn(|k| all[4 * g + k]));
+        assert_eq!(frame.centideg(), core::array::from_fn(|k| all[4 * g + k]));
         assert_eq!(Message::JointTargets(*frame).id(), 0x100 + g as u16);
         assert_eq!(Message::JointStates(*frame).id(), 0x110 + g as u16);
     }

@@ -71,7 +71,7 @@ fn flat_channel_holds_posture_then_recovers() {
             unreachable!()
         };
         let g = a.group.joints();
-        assert_eq!(&a.centideg[..], &held[g]);
+        assert_eq!(&a.centideg()[..], &held[g]);
     }
     // Back: cleared after EMG_RECOVERY_MS of good signal.
     let t1 = sample_time_us(start + SAMPLES_PER_S / 2);
@@ -166,7 +166,7 @@ fn joint_state_silence_stops_motion_at_the_measured_posture() {
         if let Message::JointTargets(a) = m
             && *t > t_fault
         {
-            assert_eq!(&a.centideg[..], &measured[a.group.joints()]);
+            assert_eq!(&a.centideg()[..], &measured[a.group.joints()]);
         }
     }
     hand.joint_states = true;

@@ -3,6 +3,7 @@
 
 use crate::fixed::ACT_ONE;
 use crate::joints::{JOINT_COUNT, JOINTS, Joint};
+use crate::units::{Centidegrees, Q2_14};
 
 /// A joint's range in centidegrees (0.01°, the CAN joint-target resolution).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
@@ -49,12 +50,12 @@ const fn centideg(deg: f32) -> i16 {
 /// the result is `min + round((y + 1)/2 · (max − min))` centidegrees, rounded half up
 /// (toward +∞), so `y = -1, 0, 1` give `min`, the midpoint (exact when the span is even,
 /// as for every joint in the table) and `max` exactly. Always within `[min, max]`.
-pub fn target_centideg(range: JointRangeCentideg, y: i16) -> i16 {
+pub fn target_centideg(range: JointRangeCentideg, y: Q2_14) -> Centidegrees {
     let (low, high) = (range.min.min(range.max), range.max.max(range.min));
     let span = i32::from(range.max) - i32::from(range.min); // |span| ≤ 65535
-    let target = eq19(i32::from(range.min), span, y).clamp(i32::from(low), i32::from(high));
+    let target = eq19(i32::from(range.min), span, y.get()).clamp(i32::from(low), i32::from(high));
     // Within [low, high] ⊂ i16 after the clamp.
-    target as i16
+    Centidegrees::new(target as i16)
 }
 
 /// `min + round((y + 1)/2 · span)` before [`target_centideg`]'s final clamp.
@@ -82,7 +83,8 @@ const EQ19_JOINTS: [(i32, i32); JOINT_COUNT] = {
     joints
 };
 
-/// [`target_centideg`] for every joint of [`JOINTS`], in joint order.
+/// [`target_centideg`] for every joint of [`JOINTS`], in joint order. Raw words in and out
+/// (Q2.14 outputs, centidegree targets): the arrays the kernels and the rate limit work on.
 pub fn targets_centideg(outputs: &[i16; JOINT_COUNT]) -> [i16; JOINT_COUNT] {
     let mut targets = [0; JOINT_COUNT];
     for ((target, &y), &(min, span)) in targets.iter_mut().zip(outputs).zip(&EQ19_JOINTS) {
@@ -174,7 +176,7 @@ mod tests {
         for (i, joint) in JOINTS.iter().enumerate() {
             let mut last = i16::MIN;
             for y in (-ACT_ONE..=ACT_ONE).step_by(7) {
-                let fixed = target_centideg(JOINT_RANGES_CENTIDEG[i], y);
+                let fixed = target_centideg(JOINT_RANGES_CENTIDEG[i], Q2_14::from_bits(y)).get();
                 let float = target_deg(joint, act_to_f32(y)) * 100.0;
                 assert!(
                     (f32::from(fixed) - float).abs() <= 0.5 + 1e-3,
@@ -192,7 +194,11 @@ mod tests {
         for y in i16::MIN..=i16::MAX {
             let targets = targets_centideg(&[y; JOINT_COUNT]);
             for (i, &range) in JOINT_RANGES_CENTIDEG.iter().enumerate() {
-                assert_eq!(targets[i], target_centideg(range, y), "joint {i} y {y}");
+                assert_eq!(
+                    targets[i],
+                    target_centideg(range, Q2_14::from_bits(y)).get(),
+                    "joint {i} y {y}"
+                );
             }
         }
     }
@@ -203,16 +209,19 @@ mod tests {
             min: i16::MIN,
             max: i16::MAX,
         };
-        assert_eq!(target_centideg(wide, -ACT_ONE), i16::MIN);
-        assert_eq!(target_centideg(wide, ACT_ONE), i16::MAX);
+        assert_eq!(
+            target_centideg(wide, Q2_14::from_bits(-ACT_ONE)).get(),
+            i16::MIN
+        );
+        assert_eq!(target_centideg(wide, Q2_14::ONE).get(), i16::MAX);
         let reversed = JointRangeCentideg {
             min: 1000,
             max: -1000,
         };
         for y in [i16::MIN, -ACT_ONE, 0, ACT_ONE, i16::MAX] {
-            let t = target_centideg(reversed, y);
+            let t = target_centideg(reversed, Q2_14::from_bits(y)).get();
             assert!((-1000..=1000).contains(&t));
         }
-        assert_eq!(target_centideg(reversed, ACT_ONE), -1000);
+        assert_eq!(target_centideg(reversed, Q2_14::ONE).get(), -1000);
     }
 }

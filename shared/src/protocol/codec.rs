@@ -232,10 +232,7 @@ impl Reader {
     }
 
     fn angles(&self, group: JointGroup) -> JointAngles {
-        JointAngles {
-            group,
-            centideg: fields::ANGLE.map(|f| self.i16(f)),
-        }
+        JointAngles::from_centideg(group, fields::ANGLE.map(|f| self.i16(f)))
     }
 
     fn abort(&self) -> Result<TransferAbort, DecodeError> {
@@ -359,7 +356,7 @@ fn encode_payload(msg: &Message) -> u64 {
     let angles = |a: &JointAngles| {
         fields::ANGLE
             .iter()
-            .zip(a.centideg)
+            .zip(a.centideg())
             // Two's complement into the 16-bit field: `as` keeps the bit pattern.
             .fold(0, |p, (field, v)| field.write(p, v as u32))
     };

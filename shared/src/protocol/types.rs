@@ -4,6 +4,7 @@
 use core::ops::Range;
 
 use crate::joints::{JOINT_COUNT, TOUCH_COUNT};
+use crate::units::Centidegrees;
 
 /// A `u8` wire enum: explicit values, `from_u8` refusing undefined ones, and the value
 /// table the DBC's `VAL_` lines must match.
@@ -221,22 +222,41 @@ impl JointGroup {
 pub struct JointAngles {
     /// Which four joints: the frame's ID.
     pub group: JointGroup,
-    /// The group's angles in joint order, centidegrees.
-    pub centideg: [i16; JOINTS_PER_FRAME],
+    /// The group's angles in joint order.
+    pub angles: [Centidegrees; JOINTS_PER_FRAME],
 }
 
 impl JointAngles {
+    /// The group's angles from raw centidegrees in joint order.
+    pub const fn from_centideg(group: JointGroup, centideg: [i16; JOINTS_PER_FRAME]) -> Self {
+        let mut angles = [Centidegrees::new(0); JOINTS_PER_FRAME];
+        let mut k = 0;
+        while k < JOINTS_PER_FRAME {
+            angles[k] = Centidegrees::new(centideg[k]);
+            k += 1;
+        }
+        JointAngles { group, angles }
+    }
+
+    /// The group's angles as raw centidegrees in joint order.
+    pub const fn centideg(&self) -> [i16; JOINTS_PER_FRAME] {
+        let mut out = [0; JOINTS_PER_FRAME];
+        let mut k = 0;
+        while k < JOINTS_PER_FRAME {
+            out[k] = self.angles[k].get();
+            k += 1;
+        }
+        out
+    }
+
     /// The four frames' contents for all 16 joints, in group order.
     pub fn split(all: &[i16; JOINT_COUNT]) -> [JointAngles; JOINT_GROUPS] {
         JointGroup::ALL.map(|group| {
-            let mut centideg = [0; JOINTS_PER_FRAME];
-            for (dst, src) in centideg
-                .iter_mut()
-                .zip(all.iter().skip(group.joints().start))
-            {
-                *dst = *src;
+            let mut angles = [Centidegrees::new(0); JOINTS_PER_FRAME];
+            for (dst, src) in angles.iter_mut().zip(all.iter().skip(group.joints().start)) {
+                *dst = Centidegrees::new(*src);
             }
-            JointAngles { group, centideg }
+            JointAngles { group, angles }
         })
     }
 
@@ -245,9 +265,9 @@ impl JointAngles {
         for (dst, src) in all
             .iter_mut()
             .skip(self.group.joints().start)
-            .zip(self.centideg)
+            .zip(self.angles)
         {
-            *dst = src;
+            *dst = src.get();
         }
     }
 }

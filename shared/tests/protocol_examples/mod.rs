@@ -47,17 +47,11 @@ fn mask(bits: u8) -> TouchMask {
 }
 
 fn targets(g: u8, centideg: [i16; 4]) -> Message {
-    Message::JointTargets(JointAngles {
-        group: group(g),
-        centideg,
-    })
+    Message::JointTargets(JointAngles::from_centideg(group(g), centideg))
 }
 
 fn states(g: u8, centideg: [i16; 4]) -> Message {
-    Message::JointStates(JointAngles {
-        group: group(g),
-        centideg,
-    })
+    Message::JointStates(JointAngles::from_centideg(group(g), centideg))
 }
 
 /// At least one example per ID, plus edge values.
@@ -345,8 +339,13 @@ pub fn physical_values(msg: &Message) -> Vec<(String, f64)> {
     let angles = |a: &JointAngles| {
         a.group
             .joints()
-            .zip(a.centideg)
-            .map(|(j, c)| v(myogrip_shared::joints::JOINTS[j].name, f64::from(c) / 100.0))
+            .zip(a.angles)
+            .map(|(j, c)| {
+                v(
+                    myogrip_shared::joints::JOINTS[j].name,
+                    f64::from(c.get()) / 100.0,
+                )
+            })
             .collect()
     };
     let abort = |a: &TransferAbort| {

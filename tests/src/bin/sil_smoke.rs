@@ -204,8 +204,9 @@ fn one_of_each() -> Vec<Message> {
     for group in JointGroup::ALL {
         let base = i16::from(group.index()) * 1000;
         let centideg = [base - 4500, base + 1, base + 9999, -base - 1];
-        messages.push(Message::JointTargets(JointAngles { group, centideg }));
-        messages.push(Message::JointStates(JointAngles { group, centideg }));
+        let angles = JointAngles::from_centideg(group, centideg);
+        messages.push(Message::JointTargets(angles));
+        messages.push(Message::JointStates(angles));
     }
     messages
 }
