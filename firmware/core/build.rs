@@ -4,6 +4,8 @@
 //! board also gets its EMG test vector in binary form ([`emg_vector`]).
 use std::path::{Path, PathBuf};
 
+use myogrip_shared::text::csv::{CsvError, Fields, Rows};
+
 /// (Cargo feature, memory file) of every board.
 const BOARDS: &[(&str, &str)] = &[("board-qemu", "qemu.x"), ("board-stm32", "stm32.x")];
 
@@ -41,30 +43,17 @@ fn emg_vector(out: &Path) {
     println!("cargo:rerun-if-changed={}", path.display());
     let text = std::fs::read_to_string(&path)
         .unwrap_or_else(|e| panic!("reading {}: {e}", path.display()));
-    let mut lines = text.lines();
-    let header = lines.next().unwrap_or_default();
-    let columns = header.split(',').count();
+    let fail = |e: CsvError| -> ! { panic!("{}: {e}", path.display()) };
+    let mut reader = Rows::new(&text);
+    let columns = Fields::new(reader.header().unwrap_or_else(|e| fail(e)), 1).count();
     let mut bytes = Vec::new();
     let mut rows = 0usize;
-    for (i, line) in lines.enumerate() {
-        let line_no = i + 2;
-        let fields: Vec<&str> = line.split(',').collect();
-        if fields.len() != columns {
-            panic!(
-                "{}:{line_no}: {} fields, the header has {columns}",
-                path.display(),
-                fields.len()
-            );
+    while let Some(mut fields) = reader.next_fields() {
+        for _ in 0..columns {
+            let sample: i16 = fields.next_int().unwrap_or_else(|e| fail(e));
+            bytes.extend_from_slice(&sample.to_le_bytes());
         }
-        for field in fields {
-            let count: i16 = field.parse().unwrap_or_else(|e| {
-                panic!(
-                    "{}:{line_no}: `{field}` is no i16 count: {e}",
-                    path.display()
-                )
-            });
-            bytes.extend_from_slice(&count.to_le_bytes());
-        }
+        fields.finish().unwrap_or_else(|e| fail(e));
         rows += 1;
     }
     std::fs::write(out.join("emg.i16"), &bytes).expect("writing emg.i16");

@@ -470,8 +470,7 @@ pub fn replay(text: &str, hand: &mut Hand) -> anyhow::Result<Vec<Trace>> {
         if line.trim().is_empty() {
             continue;
         }
-        let parsed = myogrip_can::candump::parse_line(line)
-            .with_context(|| format!("log line {}", n + 1))?;
+        let parsed = myogrip_can::candump::parse_line(line, n as u32 + 1)?;
         if sent_by_hand(parsed.frame.raw_id()) || parsed.frame.is_extended() {
             continue;
         }

@@ -9,6 +9,7 @@
 //! - [`limits`]: the clamp and rate limit every joint target passes, in firmware and trainer;
 //! - [`model`]: the model file format;
 //! - [`protocol`]: the CAN protocol between controller and hand;
+//! - [`text`]: the one reader of CSV and candump text (build script, QEMU image, tests, host);
 //! - [`units`]: the unit newtypes of the public APIs ([`units::MilliHertz`],
 //!   [`units::Centidegrees`], [`units::Q2_14`]).
 //!
@@ -42,4 +43,5 @@ pub mod limits;
 pub mod model;
 pub mod network;
 pub mod protocol;
+pub mod text;
 pub mod units;

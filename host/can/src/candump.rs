@@ -2,9 +2,9 @@
 //! base IDs as three hex digits, data as upper-case hex (`candump -l`, read by `canplayer`).
 use std::fmt::Write;
 
-use anyhow::{Context, bail};
 use embedded_can::{Frame, Id};
 use myogrip_shared::protocol::RawFrame;
+use myogrip_shared::text::candump;
 
 /// One log line (without the newline) for a data frame at `time_us`.
 pub fn format_line(time_us: u64, iface: &str, frame: &RawFrame) -> String {
@@ -32,50 +32,29 @@ pub struct LogLine {
     pub frame: RawFrame,
 }
 
-/// Parses one data-frame line of a candump log.
-pub fn parse_line(line: &str) -> anyhow::Result<LogLine> {
-    let mut parts = line.split_whitespace();
-    let (Some(time), Some(iface), Some(frame), None) =
-        (parts.next(), parts.next(), parts.next(), parts.next())
-    else {
-        bail!("expected `(time) iface ID#DATA`");
-    };
-    let time = time
-        .strip_prefix('(')
-        .and_then(|t| t.strip_suffix(')'))
-        .context("time is not in parentheses")?;
-    let (secs, micros) = time.split_once('.').context("time has no `.`")?;
-    if micros.len() != 6 {
-        bail!("time `{time}` does not have 6 decimals");
-    }
-    let time_us = secs
-        .parse::<u64>()
-        .ok()
-        .zip(micros.parse::<u64>().ok())
-        .and_then(|(s, us)| s.checked_mul(1_000_000)?.checked_add(us))
-        .with_context(|| format!("time `{time}` is not a number"))?;
-    let (id, data) = frame.split_once('#').context("frame has no `#`")?;
-    if data.len() % 2 != 0 || data.len() > 16 {
-        bail!("data `{data}` is not 0 to 8 hex bytes");
-    }
-    let bytes = (0..data.len() / 2)
-        .map(|i| u8::from_str_radix(&data[2 * i..2 * i + 2], 16))
-        .collect::<Result<Vec<u8>, _>>()
-        .with_context(|| format!("data `{data}` is not hex"))?;
-    let raw = u32::from_str_radix(id, 16).with_context(|| format!("ID `{id}` is not hex"))?;
-    let frame = match id.len() {
-        3 => u16::try_from(raw)
-            .ok()
-            .and_then(|id| RawFrame::standard(id, &bytes)),
-        8 => RawFrame::extended(raw, &bytes),
-        _ => None,
-    }
-    .with_context(|| format!("ID `{id}` is neither a 3-digit base nor an 8-digit extended ID"))?;
+/// Parses line `line` (1-based, named in the error) of a candump log with shared's reader
+/// ([`myogrip_shared::text::candump`]).
+pub fn parse_line(text: &str, line: u32) -> anyhow::Result<LogLine> {
+    let parsed = candump::parse_line(text, line)?;
     Ok(LogLine {
-        time_us,
-        iface: iface.to_owned(),
-        frame,
+        time_us: parsed.time_us,
+        iface: parsed.interface.to_owned(),
+        frame: parsed.frame,
     })
+}
+
+/// Every frame of a log; blank lines are skipped, the first bad line is the error.
+pub fn parse_log(text: &str) -> anyhow::Result<Vec<LogLine>> {
+    candump::lines(text)
+        .map(|line| {
+            let parsed = line?;
+            Ok(LogLine {
+                time_us: parsed.time_us,
+                iface: parsed.interface.to_owned(),
+                frame: parsed.frame,
+            })
+        })
+        .collect()
 }
 
 #[cfg(test)]
@@ -87,13 +66,13 @@ mod tests {
         let frame = RawFrame::standard(0x101, &[0x01, 0xAB, 0xFF]).unwrap();
         let line = format_line(12_345_678, "vcan0", &frame);
         assert_eq!(line, "(0000000012.345678) vcan0 101#01ABFF");
-        let parsed = parse_line(&line).unwrap();
+        let parsed = parse_line(&line, 1).unwrap();
         assert_eq!(parsed.time_us, 12_345_678);
         assert_eq!(parsed.iface, "vcan0");
         assert_eq!(parsed.frame, frame);
         let ext = RawFrame::extended(0x1234_5678, &[]).unwrap();
         assert_eq!(
-            parse_line(&format_line(0, "can0", &ext)).unwrap().frame,
+            parse_line(&format_line(0, "can0", &ext), 1).unwrap().frame,
             ext
         );
     }
@@ -111,7 +90,12 @@ mod tests {
             "(1.000000) vcan0 101#GG",
             "(1.000000) vcan0 101#000000000000000000",
         ] {
-            assert!(parse_line(bad).is_err(), "accepted {bad:?}");
+            assert!(parse_line(bad, 1).is_err(), "accepted {bad:?}");
         }
+        let err = parse_log("(0.000001) can0 100#\n(0.000002) can0 1#00\n").unwrap_err();
+        assert_eq!(
+            err.to_string(),
+            "line 2: the ID is neither a 3-digit base nor an 8-digit extended ID"
+        );
     }
 }

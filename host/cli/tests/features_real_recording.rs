@@ -5,6 +5,8 @@
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
+use myogrip_shared::text::csv::Rows;
+
 const RECORDING: &str = concat!(
     env!("CARGO_MANIFEST_DIR"),
     "/tests/data/emg/biceps_bursts_1khz.csv"
@@ -33,17 +35,17 @@ fn rows(output: &Output) -> Vec<(usize, f64, f64)> {
         String::from_utf8_lossy(&output.stderr)
     );
     let text = String::from_utf8(output.stdout.clone()).unwrap();
-    let mut lines = text.lines();
-    assert_eq!(lines.next(), Some("start_sample,time_s,biceps_brachii"));
-    lines
-        .map(|line| {
-            let fields: Vec<&str> = line.split(',').collect();
-            assert_eq!(fields.len(), 3, "{line}");
-            (
-                fields[0].parse().unwrap(),
-                fields[1].parse().unwrap(),
-                fields[2].parse().unwrap(),
-            )
+    let mut rows = Rows::new(&text);
+    assert_eq!(rows.header(), Ok("start_sample,time_s,biceps_brachii"));
+    std::iter::from_fn(|| rows.next_fields())
+        .map(|mut f| {
+            let row = (
+                f.next_int().unwrap(),
+                f.next_f64().unwrap(),
+                f.next_f64().unwrap(),
+            );
+            f.finish().unwrap();
+            row
         })
         .collect()
 }

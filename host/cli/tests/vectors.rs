@@ -12,6 +12,8 @@ use myogrip_shared::joints::JOINT_COUNT;
 use myogrip_shared::model::Model;
 use myogrip_shared::network::{NetworkF32, NetworkQ, dequantize};
 use myogrip_shared::protocol::{Message, decode};
+use myogrip_shared::text::csv::Rows;
+use myogrip_shared::text::parse_int;
 
 fn dir() -> PathBuf {
     PathBuf::from(DEFAULT_DIR)
@@ -19,9 +21,14 @@ fn dir() -> PathBuf {
 
 fn read_csv(name: &str) -> Vec<Vec<i64>> {
     let text = std::fs::read_to_string(dir().join(name)).unwrap();
-    text.lines()
-        .skip(1)
-        .map(|l| l.split(',').map(|f| f.parse().unwrap()).collect())
+    let mut rows = Rows::new(&text);
+    std::iter::from_fn(|| rows.next_fields())
+        .map(|fields| {
+            let line = fields.line();
+            fields
+                .map(|f| parse_int(f).unwrap_or_else(|| panic!("{name}:{line}: {f:?}")))
+                .collect()
+        })
         .collect()
 }
 
@@ -50,10 +57,7 @@ fn a_changed_file_is_reported_with_its_line() {
 fn frames_decode_to_the_ticks_targets() {
     let ticks = read_csv("ticks.csv");
     let log = std::fs::read_to_string(dir().join("frames.log")).unwrap();
-    let lines: Vec<_> = log
-        .lines()
-        .map(|l| candump::parse_line(l).unwrap())
-        .collect();
+    let lines = candump::parse_log(&log).unwrap();
     assert_eq!(lines.len(), 4 * ticks.len());
     for (tick, frames) in ticks.iter().zip(lines.chunks(4)) {
         let mut targets = [0i16; JOINT_COUNT];

@@ -599,7 +599,8 @@ fn fault_run(
 /// Bus-time stamps of the frames with `id` in a controller log.
 fn times_of(log: &str, pred: impl Fn(u16) -> bool) -> Vec<u64> {
     log.lines()
-        .filter_map(|l| myogrip_can::candump::parse_line(l).ok())
+        .zip(1..)
+        .filter_map(|(l, n)| myogrip_can::candump::parse_line(l, n).ok())
         .filter(|l| pred(l.frame.raw_id() as u16))
         .map(|l| l.time_us)
         .collect()
@@ -743,7 +744,8 @@ fn rest_then_grasp(ctx: &Ctx, prelude_ms: &str) -> Result<(u64, Vec<TimedFrame>)
     let text = std::fs::read_to_string(&log)?;
     let targets = text
         .lines()
-        .filter_map(|l| myogrip_can::candump::parse_line(l).ok())
+        .zip(1..)
+        .filter_map(|(l, n)| myogrip_can::candump::parse_line(l, n).ok())
         .filter(|l| (0x100..0x104).contains(&(l.frame.raw_id() as u16)))
         .map(|l| {
             use embedded_can::Frame;

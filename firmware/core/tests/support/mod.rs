@@ -4,7 +4,7 @@
 
 use std::path::PathBuf;
 
-use embedded_can::Frame;
+use embedded_can::{Frame, Id};
 use myogrip_firmware::controller::sim::{SimBus, SimFlash, SimWatchdog};
 use myogrip_firmware::controller::{Controller, DeviceConfig};
 use myogrip_shared::joints::JOINT_COUNT;
@@ -14,6 +14,8 @@ use myogrip_shared::protocol::{
     HandHeartbeat, JointAngles, Message, NodeState, PROTOCOL_VERSION, RawFrame, Touch, TouchMask,
     decode,
 };
+use myogrip_shared::text::candump;
+use myogrip_shared::text::csv::{CsvError, Fields, Rows};
 use myogrip_shared::units::MilliHertz;
 
 /// 16 KiB of flash, 8-byte writes (STM32G4), 2 KiB pages: two 8 KiB slots.
@@ -71,13 +73,17 @@ pub fn vector_model() -> Vec<u8> {
 
 pub fn vector_emg() -> Vec<[i16; 3]> {
     let text = std::fs::read_to_string(vectors_dir().join("emg.csv")).expect("reading emg.csv");
-    text.lines()
-        .skip(1)
-        .map(|line| {
-            let v: Vec<i16> = line.split(',').map(|f| f.parse().unwrap()).collect();
-            [v[0], v[1], v[2]]
-        })
-        .collect()
+    let mut rows = Rows::new(&text);
+    let mut out = Vec::new();
+    while let Some(mut fields) = rows.next_fields() {
+        out.push(
+            fields
+                .next_ints()
+                .and_then(|row| fields.finish().map(|()| row))
+                .expect("emg.csv"),
+        );
+    }
+    out
 }
 
 pub struct TickRow {
@@ -90,40 +96,37 @@ pub struct TickRow {
 
 pub fn vector_ticks() -> Vec<TickRow> {
     let text = std::fs::read_to_string(vectors_dir().join("ticks.csv")).expect("reading ticks.csv");
-    text.lines()
-        .skip(1)
-        .map(|line| {
-            let v: Vec<i64> = line.split(',').map(|f| f.parse().unwrap()).collect();
-            assert_eq!(v.len(), 3 + 2 * JOINT_COUNT);
-            TickRow {
-                tick: v[0] as u64,
-                sample: v[1] as u64,
-                touch: v[2] as u8,
-                outputs: std::array::from_fn(|i| v[3 + i] as i16),
-                targets: std::array::from_fn(|i| v[3 + JOINT_COUNT + i] as i16),
-            }
-        })
-        .collect()
+    let mut rows = Rows::new(&text);
+    let mut out = Vec::new();
+    while let Some(fields) = rows.next_fields() {
+        out.push(tick_row(fields).expect("ticks.csv"));
+    }
+    out
+}
+
+fn tick_row(mut f: Fields<'_>) -> Result<TickRow, CsvError> {
+    let row = TickRow {
+        tick: f.next_int()?,
+        sample: f.next_int()?,
+        touch: f.next_int()?,
+        outputs: f.next_ints()?,
+        targets: f.next_ints()?,
+    };
+    f.finish()?;
+    Ok(row)
 }
 
 /// `frames.log` (candump `-l` format): `(sec.usec) iface ID#DATA` → (µs, id, data).
 pub fn vector_frames() -> Vec<(u64, u16, Vec<u8>)> {
     let text =
         std::fs::read_to_string(vectors_dir().join("frames.log")).expect("reading frames.log");
-    text.lines()
+    candump::lines(&text)
         .map(|line| {
-            let mut parts = line.split_whitespace();
-            let stamp = parts.next().unwrap().trim_matches(|c| c == '(' || c == ')');
-            let (sec, usec) = stamp.split_once('.').unwrap();
-            let us = sec.parse::<u64>().unwrap() * 1_000_000 + usec.parse::<u64>().unwrap();
-            let _iface = parts.next().unwrap();
-            let (id, data) = parts.next().unwrap().split_once('#').unwrap();
-            let id = u16::from_str_radix(id, 16).unwrap();
-            let data = (0..data.len())
-                .step_by(2)
-                .map(|i| u8::from_str_radix(&data[i..i + 2], 16).unwrap())
-                .collect();
-            (us, id, data)
+            let line = line.expect("frames.log");
+            let Id::Standard(id) = line.frame.id() else {
+                panic!("frames.log: an extended ID");
+            };
+            (line.time_us, id.as_raw(), line.data().to_vec())
         })
         .collect()
 }

@@ -17,6 +17,7 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{Context, bail};
 use myogrip_shared::emg::MAX_CHANNELS;
+use myogrip_shared::text::csv::{Fields, Lines};
 use myogrip_shared::units::MilliHertz;
 
 use super::{EmgRecording, Motion, MotionBlock};
@@ -149,19 +150,18 @@ pub fn parse_csv(
     selection: Option<&[String]>,
 ) -> anyhow::Result<CsvColumns> {
     let file = path.display();
-    let mut reader = csv::ReaderBuilder::new()
-        .has_headers(false)
-        .flexible(true)
-        .trim(csv::Trim::All)
-        .from_reader(text.as_bytes());
-    let mut records = reader.records();
-    let Some(first) = records.next() else {
+    // Blank lines are no rows (a trailing one is common).
+    let mut lines = Lines::new(text).filter(|(_, l)| !l.trim_ascii().is_empty());
+    let Some((first_no, first)) = lines.next() else {
         bail!("{file}: no samples");
     };
-    let first = first.with_context(|| format!("{file}: malformed CSV"))?;
-    let width = first.len();
-    let is_header = first.iter().all(|field| field.parse::<f64>().is_err());
-    let header: Option<Vec<String>> = is_header.then(|| first.iter().map(str::to_owned).collect());
+    let first_fields: Vec<&str> = Fields::new(first, first_no).collect();
+    let width = first_fields.len();
+    let is_header = first_fields
+        .iter()
+        .all(|field| field.parse::<f64>().is_err());
+    let header: Option<Vec<String>> =
+        is_header.then(|| first_fields.iter().map(|&f| f.to_owned()).collect());
 
     let picked: Vec<usize> = match selection {
         None => (0..width).collect(),
@@ -181,19 +181,23 @@ pub fn parse_csv(
         })
         .collect();
     let mut columns = vec![Vec::new(); picked.len()];
-    let data = (!is_header).then_some(Ok(first)).into_iter().chain(records);
-    for record in data {
-        let record = record.with_context(|| format!("{file}: malformed CSV"))?;
-        let line = record.position().map_or(0, csv::Position::line);
-        if record.len() != width {
+    let data = (!is_header)
+        .then_some((first_no, first))
+        .into_iter()
+        .chain(lines);
+    let mut row = Vec::with_capacity(width);
+    for (line, text) in data {
+        row.clear();
+        row.extend(Fields::new(text, line));
+        if row.len() != width {
             bail!(
                 "{file}:{line}: row has {} fields, the first row has {width}",
-                record.len()
+                row.len()
             );
         }
         for (column, &col) in columns.iter_mut().zip(&picked) {
-            let field = &record[col];
-            let value: f32 = field.parse().map_err(|_| {
+            let field = row[col];
+            let value = Fields::new(field, line).next_f32().map_err(|_| {
                 anyhow::anyhow!("{file}:{line}:{}: {field:?} is not a number", col + 1)
             })?;
             if !value.is_finite() {

@@ -26,6 +26,7 @@ use std::io::{BufRead, Write};
 
 use anyhow::{Context, bail};
 use myogrip_shared::joints::{JOINT_COUNT, TOUCH_COUNT};
+use myogrip_shared::text::csv::Fields;
 
 use super::trace::{StepRecord, Trace};
 use crate::emg_data::Motion;
@@ -142,12 +143,12 @@ pub fn read(input: impl BufRead) -> anyhow::Result<Trace> {
     }
     let mut initial = None;
     let mut steps = Vec::new();
-    for (n, line) in lines.enumerate() {
+    for (line, n) in lines.zip(2..) {
         let line = line?;
         if line.trim().is_empty() {
             continue;
         }
-        let (rec, motion) = parse_row(&line).with_context(|| format!("trace line {}", n + 2))?;
+        let (rec, motion) = parse_row(&line, n)?;
         match motion {
             None => initial = Some(rec.sensors),
             Some(_) => steps.push(rec),
@@ -165,54 +166,40 @@ pub fn read_file(path: &std::path::Path) -> anyhow::Result<Trace> {
     read(std::io::BufReader::new(file)).with_context(|| format!("reading {}", path.display()))
 }
 
-fn parse_row(line: &str) -> anyhow::Result<(StepRecord, Option<Motion>)> {
-    let f: Vec<&str> = line.trim_end().split(',').collect();
-    let expected = 3 + JOINT_COUNT + TOUCH_COUNT + JOINT_COUNT + 3 + TOUCH_COUNT + 1;
-    if f.len() != expected {
-        bail!("{} fields, expected {expected}", f.len());
-    }
-    let num = |i: usize| -> anyhow::Result<f32> {
-        f[i].parse::<f32>()
-            .with_context(|| format!("field {i} `{}`", f[i]))
-    };
-    let bit = |i: usize| -> anyhow::Result<bool> {
-        match f[i] {
-            "0" => Ok(false),
-            "1" => Ok(true),
-            other => bail!("field {i} `{other}` is not 0 or 1"),
-        }
-    };
-    let step: u32 = f[0].parse().context("step")?;
-    let motion = match f[1] {
+/// One row of the trace, line `line` of the file, with shared's CSV reader.
+fn parse_row(text: &str, line: u32) -> anyhow::Result<(StepRecord, Option<Motion>)> {
+    let mut f = Fields::new(text, line);
+    let step: u32 = f.next_int()?;
+    let motion = match f.next_str()? {
         "initial" => None,
         "grasp" => Some(Motion::Grasp),
         "open" => Some(Motion::Open),
-        other => bail!("motion `{other}`"),
+        other => bail!("line {line}: motion `{other}`"),
     };
-    let base = num(2)?;
-    let mut targets = [0i16; JOINT_COUNT];
-    for (i, t) in targets.iter_mut().enumerate() {
-        *t = f[3 + i].parse().with_context(|| format!("target_{i}"))?;
-    }
-    let c0 = 3 + JOINT_COUNT;
+    let base_height_m = f.next_f32()?;
+    let targets: [i16; JOINT_COUNT] = f.next_ints()?;
     let mut touch = [false; TOUCH_COUNT];
-    for (i, c) in touch.iter_mut().enumerate() {
-        *c = bit(c0 + i)?;
+    for c in &mut touch {
+        *c = bit(&mut f)?;
     }
-    let a0 = c0 + TOUCH_COUNT;
     let mut angles = [0f32; JOINT_COUNT];
-    for (i, a) in angles.iter_mut().enumerate() {
-        *a = num(a0 + i)?;
+    for a in &mut angles {
+        *a = f.next_f32()?;
     }
-    let o = a0 + JOINT_COUNT;
-    let object_height_m = if f[o].is_empty() { None } else { Some(num(o)?) };
-    let (on_floor, touched) = (bit(o + 1)?, bit(o + 2)?);
-    let r0 = o + 3;
+    let object_height_m = match f.clone().next_str()? {
+        "" => {
+            f.next_str()?;
+            None
+        }
+        _ => Some(f.next_f32()?),
+    };
+    let (on_floor, touched) = (bit(&mut f)?, bit(&mut f)?);
     let mut rays = [0f32; TOUCH_COUNT];
-    for (i, r) in rays.iter_mut().enumerate() {
-        *r = num(r0 + i)?;
+    for r in &mut rays {
+        *r = f.next_f32()?;
     }
-    let fitness: f64 = f[r0 + TOUCH_COUNT].parse().context("fitness")?;
+    let fitness = f.next_f64()?;
+    f.finish()?;
     let sensors = Sensors {
         touch,
         rays,
@@ -225,13 +212,26 @@ fn parse_row(line: &str) -> anyhow::Result<(StepRecord, Option<Motion>)> {
         StepRecord {
             step,
             motion: motion.unwrap_or(Motion::Grasp),
-            base_height_m: base,
+            base_height_m,
             targets_centideg: targets,
             sensors,
             fitness,
         },
         motion,
     ))
+}
+
+/// A 0/1 field.
+fn bit(f: &mut Fields<'_>) -> anyhow::Result<bool> {
+    match f.next_str()? {
+        "0" => Ok(false),
+        "1" => Ok(true),
+        other => bail!(
+            "line {}, field {}: `{other}` is not 0 or 1",
+            f.line(),
+            f.taken()
+        ),
+    }
 }
 
 #[cfg(test)]
@@ -287,6 +287,20 @@ mod tests {
     fn rejects_foreign_files_and_bad_rows() {
         assert!(read("a,b\n".as_bytes()).is_err());
         let text = format!("{}\n0,initial,0.0\n", header());
-        assert!(read(text.as_bytes()).is_err());
+        let err = read(text.as_bytes()).unwrap_err();
+        assert_eq!(err.to_string(), "line 2: only 3 fields");
+        let mut out = Vec::new();
+        write(
+            &mut out,
+            &Trace {
+                initial: sensors(0.0, true),
+                steps: Vec::new(),
+            },
+        )
+        .unwrap();
+        let good = String::from_utf8(out).unwrap();
+        let bad = format!("{good}1,grasp,0.5,x{}\n", ",0".repeat(50));
+        let err = read(bad.as_bytes()).unwrap_err();
+        assert_eq!(err.to_string(), "line 3, field 4: not a number");
     }
 }
