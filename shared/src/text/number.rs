@@ -31,7 +31,7 @@ pub fn parse_int(field: &str) -> Option<i64> {
 /// returns the byte count, `None` if a digit is not hex, the count is odd or `out` is short.
 pub fn parse_hex(hex: &str, out: &mut [u8]) -> Option<usize> {
     let digits = hex.as_bytes();
-    if digits.len() % 2 != 0 || digits.len() / 2 > out.len() {
+    if !digits.len().is_multiple_of(2) || digits.len() / 2 > out.len() {
         return None;
     }
     for (dst, pair) in out.iter_mut().zip(digits.chunks_exact(2)) {
