@@ -35,8 +35,9 @@ fn main() {
 /// `shared/vectors/emg.csv` (a header line, then rows of decimal ADC counts, one column per
 /// channel) as the QEMU board's ADC plays it: `emg.i16` holds every row's counts as `i16`
 /// LE, row after row, and `emg_vector.rs` its shape (`EMG_COLUMNS`, `EMG_ROWS`). Parsed
-/// here, not in the image: a parser in the firmware would cost ≈ 4 KB of flash that no
-/// real board has. A malformed file fails the build, naming the line.
+/// here (by shared's `text::csv`), not in the image: a parser in the firmware would cost
+/// ≈ 4 KB of flash that no real board has. A malformed file fails the build, naming the
+/// line and field.
 fn emg_vector(out: &Path) {
     let manifest = PathBuf::from(std::env::var_os("CARGO_MANIFEST_DIR").expect("cargo sets it"));
     let path = manifest.join("../../shared/vectors/emg.csv");

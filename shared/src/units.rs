@@ -7,6 +7,14 @@
 //! bytes do not depend on the wrapper). The bit-exact kernels take the raw integers (from
 //! [`MilliHertz::get`], [`Centidegrees::get`], [`Q2_14::get`]) and do their own arithmetic.
 //!
+//! Where they stand: every sampling rate ([`FeatureParams::rate`](crate::emg::FeatureParams),
+//! [`TickSchedule::new`](crate::emg::TickSchedule::new),
+//! [`sample_time_us`](crate::emg::sample_time_us), the high-pass designs); the decoded
+//! joint frames ([`JointAngles::angles`](crate::protocol::JointAngles)); Eq. 19 for one
+//! joint ([`target_centideg`](crate::network::target_centideg): `Q2_14` in, `Centidegrees`
+//! out). The 16-joint arrays and the feature frames stay `i16` words: they are the
+//! kernels' operands.
+//!
 //! Why not the `fixed` crate (`I2F14` and friends) or `uom`: the kernels need their own
 //! rounding and saturation on raw words (bit-exact with the test vectors and with the
 //! `asm!` paths), so a library's arithmetic would sit unused; what is wanted at the
