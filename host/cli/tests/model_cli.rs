@@ -4,6 +4,8 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 use std::time::Instant;
 
+use myogrip_shared::text::csv::Rows;
+
 const BIN: &str = env!("CARGO_BIN_EXE_myogrip");
 
 /// A fresh directory for one test under Cargo's per-target scratch space.
@@ -275,10 +277,9 @@ fn init_calibrates_iemgmax_on_a_recording() {
     ]);
     assert!(feats.status.success(), "{}", stderr(&feats));
     let text = String::from_utf8(feats.stdout).unwrap();
-    let max_nm = text
-        .lines()
-        .skip(1)
-        .map(|l| l.rsplit(',').next().unwrap().parse::<f64>().unwrap())
+    let mut rows = Rows::new(&text);
+    let max_nm = std::iter::from_fn(|| rows.next_fields())
+        .map(|f| f.last().unwrap().parse::<f64>().unwrap())
         .fold(f64::NEG_INFINITY, f64::max);
     assert!(
         (iemgmax - max_nm).abs() < 1e-4,

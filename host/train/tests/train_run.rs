@@ -4,6 +4,7 @@ use std::path::Path;
 use std::sync::Arc;
 use std::sync::atomic::AtomicBool;
 
+use myogrip_shared::text::csv::Rows;
 use myogrip_train::run::{
     CHECKPOINT_FILE, Ending, LOG_FILE, MODEL_FILE, PLOT_FILE, Quiet, Run, SUMMARY_FILE, Settings,
     TrainState,
@@ -95,10 +96,9 @@ fn a_resumed_run_continues_bit_for_bit_and_the_log_has_one_row_per_generation() 
         std::fs::read(split.join(MODEL_FILE)).unwrap()
     );
     let log = std::fs::read_to_string(split.join(LOG_FILE)).unwrap();
-    let gens: Vec<&str> = log
-        .lines()
-        .skip(1)
-        .map(|l| l.split(',').next().unwrap())
+    let mut rows = Rows::new(&log);
+    let gens: Vec<&str> = std::iter::from_fn(|| rows.next_fields())
+        .map(|mut f| f.next_str().unwrap())
         .collect();
     assert_eq!(gens, ["1", "2", "3"]);
     let _ = std::fs::remove_dir_all(whole);
