@@ -367,7 +367,7 @@ fn run_healthy(dev: &mut QemuController, first: u64, count: u64) -> u64 {
     let mut rng = first;
     let mut next_heartbeat = 0u64;
     for n in first..first + count {
-        let now = myogrip_shared::emg::sample_time_us(2_667_683, n);
+        let now = myogrip_shared::emg::sample_time_us(myogrip_shared::emg::PAPER_RATE, n);
         let mut noise = || (splitmix(&mut rng) >> 54) as i16 - 512;
         let sample = [noise(), noise(), noise()];
         if dev.on_sample(&sample, now) {

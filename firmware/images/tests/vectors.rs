@@ -301,7 +301,7 @@ fn run_chain(v: Vectors, mut check: impl FnMut(&Tick)) -> u64 {
     let model = defmt::unwrap!(Model::decode(v.model));
     let mut extractor = defmt::unwrap!(FeatureExtractor::new(&model.features));
     let mut schedule = defmt::unwrap!(TickSchedule::new(
-        model.features.rate_mhz,
+        model.features.rate,
         model.control_period_us
     ));
     let mut network = defmt::unwrap!(NetworkQ::new(model.topology, model.quant_weights()));

@@ -199,7 +199,7 @@ mod tests {
         if let Some(a) = dev.active.as_mut() {
             a.channels += 1;
         }
-        let rate = dev.config().rate_mhz;
+        let rate = dev.config().rate;
         let mut n = 1;
         while dev.counters().ticks < 3 {
             let now = myogrip_shared::emg::sample_time_us(rate, n);

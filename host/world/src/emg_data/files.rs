@@ -17,6 +17,8 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{Context, bail};
 use myogrip_shared::emg::MAX_CHANNELS;
+use myogrip_shared::text::csv::{Fields, Lines};
+use myogrip_shared::units::MilliHertz;
 
 use super::{EmgRecording, Motion, MotionBlock};
 
@@ -30,7 +32,7 @@ pub fn load_recording(
     if grasp.is_empty() || open.is_empty() {
         bail!("a recording needs at least one --grasp file and one --open file");
     }
-    let rate_mhz = rate_to_mhz(rate_hz)?;
+    let rate = rate_from_hz(rate_hz)?;
     let mut order = Vec::new();
     for i in 0..grasp.len().max(open.len()) {
         if let Some(path) = grasp.get(i) {
@@ -41,7 +43,7 @@ pub fn load_recording(
         }
     }
     let mut recording = EmgRecording {
-        rate_mhz,
+        rate,
         channels: 0,
         samples: Vec::new(),
         blocks: Vec::new(),
@@ -130,14 +132,14 @@ pub struct CsvColumns {
     pub columns: Vec<Vec<f32>>,
 }
 
-/// A rate in Hz as the millihertz that `FeatureParams` stores (the unit of shared's
-/// filter design).
-pub fn rate_to_mhz(hz: f64) -> anyhow::Result<u32> {
+/// A rate given in Hz as the millihertz that `FeatureParams` stores (the unit of shared's
+/// filter design), rounded to the nearest mHz.
+pub fn rate_from_hz(hz: f64) -> anyhow::Result<MilliHertz> {
     let mhz = (hz * 1000.0).round();
     if !(1.0..=f64::from(u32::MAX)).contains(&mhz) {
         bail!("--rate {hz} Hz is outside 0.001..=4294967.295 Hz");
     }
-    Ok(mhz as u32)
+    Ok(MilliHertz::new(mhz as u32))
 }
 
 /// Parses a recording, keeping the `selection` columns (all when `None`). Errors name
@@ -148,19 +150,18 @@ pub fn parse_csv(
     selection: Option<&[String]>,
 ) -> anyhow::Result<CsvColumns> {
     let file = path.display();
-    let mut reader = csv::ReaderBuilder::new()
-        .has_headers(false)
-        .flexible(true)
-        .trim(csv::Trim::All)
-        .from_reader(text.as_bytes());
-    let mut records = reader.records();
-    let Some(first) = records.next() else {
+    // Blank lines are no rows (a trailing one is common).
+    let mut lines = Lines::new(text).filter(|(_, l)| !l.trim_ascii().is_empty());
+    let Some((first_no, first)) = lines.next() else {
         bail!("{file}: no samples");
     };
-    let first = first.with_context(|| format!("{file}: malformed CSV"))?;
-    let width = first.len();
-    let is_header = first.iter().all(|field| field.parse::<f64>().is_err());
-    let header: Option<Vec<String>> = is_header.then(|| first.iter().map(str::to_owned).collect());
+    let first_fields: Vec<&str> = Fields::new(first, first_no).collect();
+    let width = first_fields.len();
+    let is_header = first_fields
+        .iter()
+        .all(|field| field.parse::<f64>().is_err());
+    let header: Option<Vec<String>> =
+        is_header.then(|| first_fields.iter().map(|&f| f.to_owned()).collect());
 
     let picked: Vec<usize> = match selection {
         None => (0..width).collect(),
@@ -180,19 +181,23 @@ pub fn parse_csv(
         })
         .collect();
     let mut columns = vec![Vec::new(); picked.len()];
-    let data = (!is_header).then_some(Ok(first)).into_iter().chain(records);
-    for record in data {
-        let record = record.with_context(|| format!("{file}: malformed CSV"))?;
-        let line = record.position().map_or(0, csv::Position::line);
-        if record.len() != width {
+    let data = (!is_header)
+        .then_some((first_no, first))
+        .into_iter()
+        .chain(lines);
+    let mut row = Vec::with_capacity(width);
+    for (line, text) in data {
+        row.clear();
+        row.extend(Fields::new(text, line));
+        if row.len() != width {
             bail!(
                 "{file}:{line}: row has {} fields, the first row has {width}",
-                record.len()
+                row.len()
             );
         }
         for (column, &col) in columns.iter_mut().zip(&picked) {
-            let field = &record[col];
-            let value: f32 = field.parse().map_err(|_| {
+            let field = row[col];
+            let value = Fields::new(field, line).next_f32().map_err(|_| {
                 anyhow::anyhow!("{file}:{line}:{}: {field:?} is not a number", col + 1)
             })?;
             if !value.is_finite() {
@@ -287,8 +292,8 @@ mod tests {
 
     #[test]
     fn rate_conversion_is_checked() {
-        assert_eq!(rate_to_mhz(2667.683).unwrap(), 2_667_683);
-        assert!(rate_to_mhz(0.0001).is_err());
-        assert!(rate_to_mhz(5e6).is_err());
+        assert_eq!(rate_from_hz(2667.683).unwrap(), MilliHertz::new(2_667_683));
+        assert!(rate_from_hz(0.0001).is_err());
+        assert!(rate_from_hz(5e6).is_err());
     }
 }
