@@ -9,7 +9,8 @@
 //! - `tx`: the transmit queue and fault frames;
 //! - `health`: bus-off, the hand's timeouts, fault reports, heartbeat, watchdog;
 //! - `emg_monitor`: flat and saturated EMG channels;
-//! - `transfer` and [`slots`]: the model update service and the slot layout on flash;
+//! - `transfer`, `trial` and [`slots`]: the model update service (the switch at a safe
+//!   moment, the trial with confirm or revert) and the slot layout on flash;
 //!   [`compat`], [`safety`], [`faults`](FaultSet): the device check, limits, fault state;
 //! - `sim` (Cargo feature `sim`, and the crate's own tests): the simulated ports.
 //!
@@ -45,8 +46,8 @@
 //! | --------------------------------------------------- | -------------- | ------------ |
 //! | hand silent: joint states, touch or heartbeat lost  | SafeHold       | last measured posture, clamped |
 //! | no valid model                                      | Fault          | toward the open posture, rate-limited |
-//! | model transfer in progress                          | Updating       | the last targets (hold) |
-//! | EMG channel flat or saturated                       | SafeHold       | the last targets (hold) |
+//! | EMG flat or saturated, hand not operational, network step failed | SafeHold | the last targets (hold) |
+//! | a transfer in progress, or a stored update waiting  | Updating       | network → Eq. 19 → rate limit → clamp |
 //! | otherwise                                           | Operational    | network → Eq. 19 → rate limit → clamp |
 //!
 //! During a hold the network is not stepped; it resumes from its state when the hold ends,
@@ -63,8 +64,9 @@
 //! same answer without a second erase. Segments are stored in order through a 96-byte
 //! stage; `End` reads the image back, checks its CRC-32C, the model decoder and this
 //! device's compatibility, then writes the slot header and, last, the commit mark, and
-//! switches to the new model (extractor, schedule and network from rest). Any failure is
-//! an abort with its reason and changes nothing that runs. Acks: `Ready` after Begin,
+//! keeps it pending until a safe moment, then switches to it on trial (extractor, schedule
+//! and network from rest; `trial` confirms or reverts it). Any failure is an abort with its
+//! reason and changes nothing that runs. Acks: `Ready` after Begin,
 //! `Progress` after every [`TRANSFER_WINDOW`] segments or at once after a gap (go-back-N),
 //! `Complete` after End (repeated for a repeated End). A transfer ends with `Timeout` after
 //! `IDLE_TIMEOUT_MS` without progress or `TRANSFER_DEADLINE_MS` after its Begin, and with
