@@ -8,7 +8,10 @@ use myogrip_firmware::controller::safety::{
     PEER_TIMEOUT_MIN_MS, WATCHDOG_MAX_TICK_GAP_TICKS,
 };
 use myogrip_firmware::controller::{ActiveFault, SlotStatus};
-use myogrip_shared::protocol::{Fault, FaultReason, Message, ModelSlot, Node, NodeState};
+use myogrip_shared::protocol::{
+    Fault, FaultReason, HandHeartbeat, JointAngles, Message, ModelSlot, Node, NodeState,
+    PROTOCOL_VERSION, Touch, TouchMask,
+};
 use support::*;
 
 /// Ticks ≈ every 10 ms; samples per second at the paper rate.
@@ -430,4 +433,90 @@ fn a_hand_fault_frame_holds_until_the_hand_clears_it() {
     );
     assert!(first(&log, FaultReason::Cleared).is_some());
     assert_eq!(dev.state(), NodeState::Operational);
+}
+
+#[test]
+fn stale_repeats_do_not_keep_a_silent_hand_alive() {
+    let (mut dev, _hand, start) = operational();
+    let mut emg = noise(10, 700);
+    // The hand is gone; a node keeps replaying its last touch frame and heartbeat (the
+    // same rolling counters), and the joint states still arrive.
+    let touch = Message::Touch(Touch {
+        touched: TouchMask::EMPTY,
+        faulty: TouchMask::EMPTY,
+        counter: 200,
+    });
+    let heartbeat = Message::HandHeartbeat(HandHeartbeat {
+        state: NodeState::Operational,
+        counter: 100,
+        protocol_version: PROTOCOL_VERSION,
+    });
+    let mut log = Vec::new();
+    for n in start..start + SAMPLES_PER_S / 2 {
+        let now = sample_time_us(n);
+        if dev.on_sample(&emg(n), now) {
+            for group in JointAngles::split(dev.targets()) {
+                push(&mut dev, Message::JointStates(group));
+            }
+            push(&mut dev, touch);
+            push(&mut dev, heartbeat);
+        }
+        if n % 4 == 0 {
+            dev.poll(now);
+            log.extend(sent(&mut dev).into_iter().map(|m| (now, m)));
+        }
+    }
+    assert!(first(&log, FaultReason::TouchTimeout).is_some());
+    assert!(first(&log, FaultReason::HeartbeatLost).is_some());
+    assert_eq!(dev.state(), NodeState::SafeHold);
+    assert!(
+        dev.counters().stale_frames > 40,
+        "{}",
+        dev.counters().stale_frames
+    );
+}
+
+#[test]
+fn a_gap_in_the_ticks_is_reported_once_as_a_tick_overrun() {
+    let (mut dev, mut hand, start) = operational();
+    let t0 = sample_time_us(start);
+    // No samples for 100 ms (the ADC stopped, or a flash stall), polls every millisecond.
+    let mut log = Vec::new();
+    for ms in 1..=100u64 {
+        dev.poll(t0 + ms * 1000);
+        log.extend(sent(&mut dev).into_iter().map(|m| (t0 + ms * 1000, m)));
+    }
+    let overruns: Vec<_> = faults_in(&log)
+        .into_iter()
+        .filter(|(_, f)| f.reason == FaultReason::TickOverrun)
+        .collect();
+    assert_eq!(overruns.len(), 1, "{overruns:?}");
+    let (t, f) = overruns[0];
+    // Reported just past three periods (30 ms) without a tick, with the time since.
+    assert!((30_000..=32_000).contains(&(t - t0)), "{}", t - t0);
+    assert!(u64::from(f.value) >= 30_000);
+    // Ticks resume; a later gap is reported again.
+    let resume = start + 267;
+    run(
+        &mut dev,
+        &mut hand,
+        resume,
+        SAMPLES_PER_S / 4,
+        noise(11, 700),
+    );
+    let t1 = sample_time_us(resume + SAMPLES_PER_S / 4);
+    let mut again = 0;
+    for ms in 1..=50u64 {
+        dev.poll(t1 + ms * 1000);
+        again += faults_in(
+            &sent(&mut dev)
+                .into_iter()
+                .map(|m| (0, m))
+                .collect::<Vec<_>>(),
+        )
+        .iter()
+        .filter(|(_, f)| f.reason == FaultReason::TickOverrun)
+        .count();
+    }
+    assert_eq!(again, 1);
 }

@@ -50,7 +50,8 @@ fn replay(config: DeviceConfig) -> (Vec<Tick>, Vec<(u16, Vec<u8>)>) {
                 &mut dev,
                 Message::HandHeartbeat(HandHeartbeat {
                     state: NodeState::Operational,
-                    counter: 0,
+                    // Rolling, as the protocol asks (a repeat is stale).
+                    counter: (heartbeat_at / 100_000) as u8,
                     protocol_version: PROTOCOL_VERSION,
                 }),
             );

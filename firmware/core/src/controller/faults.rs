@@ -204,6 +204,9 @@ pub struct Counters {
     pub watchdog_feeds: u32,
     /// Hand fault frames received.
     pub hand_faults: u32,
+    /// Touch and hand heartbeat frames that repeated the previous frame's rolling counter:
+    /// stale repeats, which do not count as the hand being alive.
+    pub stale_frames: u32,
     /// Transfers: completed, aborted by the controller, aborted by the flasher.
     pub transfers_completed: u32,
     pub transfers_aborted: u32,

@@ -146,6 +146,21 @@ where
         }
     }
 
+    /// `TickOverrun` (value: µs since the last tick, saturating) once per gap in which no
+    /// tick came for [`safety::WATCHDOG_MAX_TICK_GAP_TICKS`] periods (a flash stall, a
+    /// stopped ADC).
+    pub(super) fn report_tick_overrun(&mut self, now_us: u64) {
+        let gap = u64::from(safety::WATCHDOG_MAX_TICK_GAP_TICKS) * u64::from(self.period_us);
+        let since = now_us.saturating_sub(self.last_tick_us);
+        if since <= gap {
+            self.tick_overrun_reported = false;
+        } else if !self.tick_overrun_reported && self.schedule.is_some() {
+            self.tick_overrun_reported = true;
+            let value = u16::try_from(since).unwrap_or(u16::MAX);
+            self.fault_frame(FaultReason::TickOverrun, DETAIL_NONE, value);
+        }
+    }
+
     pub(super) fn feed_watchdog(&mut self, now_us: u64) {
         let gap = u64::from(safety::WATCHDOG_MAX_TICK_GAP_TICKS) * u64::from(self.period_us);
         if now_us.saturating_sub(self.last_tick_us) <= gap {

@@ -187,6 +187,11 @@ pub struct Controller<B: CanBus, F, W> {
     next_heartbeat_us: u64,
     /// The last touch frame with a fingertip in contact (or faulty).
     last_contact_us: u64,
+    /// Rolling counters of the hand's last touch frame and heartbeat.
+    touch_counter: Option<u8>,
+    hand_heartbeat_counter: Option<u8>,
+    /// `TickOverrun` was sent for the current gap in the ticks.
+    tick_overrun_reported: bool,
     watchdog: W,
     config: DeviceConfig,
     geometry: Option<Geometry>,
@@ -259,6 +264,9 @@ where
             pending: None,
             trial: None,
             last_contact_us: now_us,
+            touch_counter: None,
+            hand_heartbeat_counter: None,
+            tick_overrun_reported: false,
             tx: Deque::new(),
             counters: Counters::default(),
         };
@@ -288,6 +296,7 @@ where
         self.check_trial(now_us);
         self.switch_when_safe(now_us);
         self.report_faults(now_us);
+        self.report_tick_overrun(now_us);
         self.heartbeat(now_us);
         self.feed_watchdog(now_us);
         self.flush();
@@ -311,6 +320,9 @@ where
         *used = used.saturating_add(1);
         match msg {
             Message::Touch(t) => {
+                if self.stale(t.counter, false) {
+                    return;
+                }
                 self.touch = t.touched.bits() & !t.faulty.bits();
                 self.last_touch_us = now_us;
                 if t.touched.bits() | t.faulty.bits() != 0 {
@@ -327,6 +339,9 @@ where
                 }
             }
             Message::HandHeartbeat(h) => {
+                if self.stale(h.counter, true) {
+                    return;
+                }
                 self.hand_state = Some(h.state);
                 self.last_heartbeat_us = now_us;
                 if h.state == NodeState::Operational {
@@ -352,6 +367,23 @@ where
                 c.rx_rejected.foreign_sender = c.rx_rejected.foreign_sender.saturating_add(1);
             }
         }
+    }
+
+    /// Whether a touch frame (or, with `heartbeat`, a hand heartbeat) repeats the previous
+    /// one's rolling counter: a stale repeat (a node replaying old frames, a stuck
+    /// gateway) is counted and ignored, so it cannot keep a frozen hand looking alive.
+    fn stale(&mut self, counter: u8, heartbeat: bool) -> bool {
+        let last = if heartbeat {
+            &mut self.hand_heartbeat_counter
+        } else {
+            &mut self.touch_counter
+        };
+        if *last == Some(counter) {
+            self.counters.stale_frames = self.counters.stale_frames.saturating_add(1);
+            return true;
+        }
+        *last = Some(counter);
+        false
     }
 
     /// Installs `image` (a model file) into the inactive slot through the same checks as
