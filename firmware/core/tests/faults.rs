@@ -520,3 +520,14 @@ fn a_gap_in_the_ticks_is_reported_once_as_a_tick_overrun() {
     }
     assert_eq!(again, 1);
 }
+
+#[test]
+fn a_watchdog_reset_is_reported_on_the_bus() {
+    let mut dev = boot(Flash::new(), 0);
+    dev.provision(&vector_model()).unwrap();
+    sent(&mut dev);
+    dev.report_watchdog_reset();
+    dev.poll(1_000);
+    let log: Vec<_> = sent(&mut dev).into_iter().map(|m| (1_000, m)).collect();
+    assert!(first(&log, FaultReason::WatchdogReset).is_some());
+}

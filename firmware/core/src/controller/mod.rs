@@ -394,6 +394,12 @@ where
         self.install(image)
     }
 
+    /// The board found that the last reset came from the watchdog: `WatchdogReset` goes on
+    /// the bus (a hang or a missed feed the user should know of).
+    pub fn report_watchdog_reset(&mut self) {
+        self.fault_frame(FaultReason::WatchdogReset, DETAIL_NONE, 0);
+    }
+
     /// What the controller tells the bus it is doing.
     pub fn state(&self) -> NodeState {
         if self.active.is_none() {

@@ -36,9 +36,14 @@ fn main() -> ! {
         flash,
         mut clock,
         watchdog,
+        reset_by_watchdog,
     } = board;
 
     let mut controller = Controller::new(can, flash, watchdog, DEVICE, clock.now_us());
+    if reset_by_watchdog {
+        defmt::warn!("the last reset came from the watchdog");
+        controller.report_watchdog_reset();
+    }
     defmt::info!("boot: {}", controller.boot_report());
     if controller.active_slot() == ModelSlot::None {
         // A fresh board (or both slots damaged): install the built-in model.

@@ -30,6 +30,9 @@ pub struct Board {
     pub flash: flash::SlotFlash,
     pub clock: clock::MicrosClock,
     pub watchdog: watchdog::Iwdg,
+    /// The last reset came from the independent watchdog (RCC_CSR.WDGRSTF, read and
+    /// cleared at boot): the controller reports it on the bus.
+    pub reset_by_watchdog: bool,
 }
 
 impl Board {
@@ -38,6 +41,10 @@ impl Board {
     /// `None` if the peripherals were already taken.
     pub fn take() -> Option<Board> {
         let dp = pac::Peripherals::take()?;
+        // The reset flags survive a reset until cleared: read them, then clear them so
+        // the next boot reports its own cause.
+        let reset_by_watchdog = dp.RCC.csr().read().wdgrstf().is_reset();
+        dp.RCC.csr().modify(|_, w| w.rmvf().clear());
         let mut rcc = clocks::init(dp.RCC);
         let watchdog = watchdog::Iwdg::start(dp.IWDG, &dp.DBGMCU);
 
@@ -74,6 +81,7 @@ impl Board {
             flash,
             clock,
             watchdog,
+            reset_by_watchdog,
         })
     }
 }
