@@ -169,3 +169,21 @@ fn a_committed_image_that_never_ran_boots_on_trial() {
     assert_eq!(dev.active_slot(), ModelSlot::A);
     assert_eq!(dev.boot_report().b, SlotStatus::Reverted { seq: 2 });
 }
+
+#[test]
+fn the_first_model_of_an_empty_device_runs_at_once_and_confirmed() {
+    // Nothing to go back to: a trial could only revert to no model.
+    let new = make_model(57, |_| {});
+    let mut dev = boot(Flash::new(), 0);
+    assert_eq!(dev.active_slot(), ModelSlot::None);
+    let mut now = 0;
+    assert!(matches!(
+        Flasher::new(&new).run(&mut dev, &mut now, |_, _| Seg::Send),
+        Outcome::Complete { .. }
+    ));
+    assert_eq!(dev.active_model_crc(), image_crc32(&new));
+    assert!(!dev.on_trial());
+    assert_eq!(dev.boot_report().a, SlotStatus::Active { seq: 1 });
+    let dev = reboot(dev);
+    assert_eq!(dev.active_model_crc(), image_crc32(&new));
+}

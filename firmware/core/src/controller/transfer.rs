@@ -664,21 +664,14 @@ where
             });
             return Ok(computed);
         }
-        let result = match switch {
-            // The board's own model: trusted as the firmware is, confirmed at once.
-            Switch::Confirmed => self.write_marks(committed, true),
-            // Nothing runs yet: the new model starts on trial now.
-            Switch::WhenSafe => self.write_marks(committed, false),
-        }
-        .and_then(|()| self.activate_committed(committed));
+        // Nothing runs yet (or the board installs its own model): at once, and confirmed,
+        // since no confirmed model is there to go back to; a trial that could only revert
+        // to no model would lose the device's only model to a hiccup of the hand.
+        let result = self
+            .write_marks(committed, true)
+            .and_then(|()| self.activate_committed(committed));
         match result {
-            Ok(()) => {
-                if switch == Switch::WhenSafe {
-                    self.start_trial(self.last_tick_us);
-                    self.boot.set(slot, SlotStatus::Trial { seq });
-                }
-                Ok(computed)
-            }
+            Ok(()) => Ok(computed),
             Err(SlotStatus::ModelInvalid(e)) => Err((AbortReason::ModelInvalid, e.code(), 0)),
             Err(SlotStatus::Incompatible(i)) => Err((AbortReason::Incompatible, i.code(), 0)),
             Err(_) => Err(failed(slots::trailer_offset(size))),
@@ -766,8 +759,8 @@ where
 enum Switch {
     /// At once, confirmed: the board installs its built-in model.
     Confirmed,
-    /// On trial, at the next safe moment ([`Controller::switch_when_safe`]), or at once
-    /// if no model runs.
+    /// On trial, at the next safe moment ([`Controller::switch_when_safe`]); at once and
+    /// confirmed if no model runs.
     WhenSafe,
 }
 
