@@ -5,7 +5,8 @@
 //! A reset during the trial reverts too: boot does not run a slot that was tried and never
 //! confirmed ([`super::slots`]). EMG faults are the electrodes', not the model's: they
 //! restart the healthy period instead of ending the trial. While a model is on trial no
-//! transfer may begin, since it would erase the only confirmed model.
+//! transfer may begin, since it would erase the only confirmed model. A device without a
+//! model confirms the first one it receives at once: a trial could only revert to nothing.
 
 use myogrip_shared::emg::schedule::DEFAULT_CONTROL_PERIOD_US;
 use myogrip_shared::protocol::{DETAIL_NONE, FaultReason};
