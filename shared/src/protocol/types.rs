@@ -69,7 +69,8 @@ wire_enum! {
         SafeHold = 2,
         /// Stopped after a fault that needs a reset or a new model.
         Fault = 3,
-        /// Receiving a model (controller) while holding the hand still.
+        /// Receiving a model, or holding a stored one until a safe moment (controller);
+        /// the running model still controls the hand.
         Updating = 4,
     }
 }
