@@ -64,6 +64,7 @@ pub fn run() -> Result<()> {
     }
     step("fw-test", &mut || fw::run(&["test".to_owned()]));
     step("fw-bench", &mut || fw::run(&["bench".to_owned()]));
+    step("fuzz", &mut || crate::fuzz::run(&[]));
     step("soup", &mut || crate::soup::run(&["--check".to_owned()]));
     step("sil", &mut || sil::run(&[]));
     report(&results, started.elapsed().as_secs_f64())

@@ -4,6 +4,7 @@
 #![forbid(unsafe_code)]
 mod ci;
 mod demo;
+mod fuzz;
 mod fw;
 mod nostd;
 mod setup;
@@ -22,9 +23,11 @@ commands:
   setup         install what is missing (a Rust for Cortex-M, QEMU for Arm, the vcan VM), idempotent
   build-nostd   build myogrip-shared for thumbv7em-none-eabihf and print its .text size
   ci            everything CI checks (setup, fmt, clippy, tests, build-nostd, fw build, fw test,
-                fw bench against its budgets, sil); runs every step, reports all failures
+                fw bench against its budgets, fuzz, sil); runs every step, reports all failures
   fw            firmware: `fw build [--board qemu|stm32] [--release]`, `fw test` (QEMU), `fw bench`
   sil           SIL tests over vcan0, each test binary in its own boot of the vcan VM
+  fuzz          build the fuzz targets (fuzz/), replay their corpus, fuzz each briefly
+                (`--run-secs N`, default 10)
   soup          the third-party components of the firmware image and the CLI into
                 docs/soup.md (`--check`: fail if it is out of date)
   demo          the main job: real EMG features, a quick training from scratch, its evaluation,
@@ -40,6 +43,7 @@ fn main() -> ExitCode {
         Some("demo") => demo::run(),
         Some("fw") => fw::run(&args[1..]),
         Some("sil") => sil::run(&args[1..]),
+        Some("fuzz") => fuzz::run(&args[1..]),
         Some("soup") => soup::run(&args[1..]),
         Some("-h" | "--help" | "help") => {
             print!("{USAGE}");

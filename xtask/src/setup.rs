@@ -36,6 +36,7 @@ pub fn run() -> Result<()> {
     ensure_debian_rust(&mut apt)?;
     ensure_qemu_arm(&mut apt)?;
     ensure_defmt_print()?;
+    ensure_cargo_fuzz()?;
     crate::sil::vm::ensure(&mut apt)?;
     println!("setup: done");
     Ok(())
@@ -65,6 +66,50 @@ pub fn defmt_print() -> PathBuf {
     tools_dir()
         .join(format!("defmt-print-{DEFMT_PRINT_VERSION}"))
         .join("bin/defmt-print")
+}
+
+/// The cargo-fuzz of `cargo xtask fuzz`, built once into the tool cache, keyed by version.
+pub const CARGO_FUZZ_VERSION: &str = "0.13.2";
+
+/// The cached `cargo-fuzz`.
+pub fn cargo_fuzz() -> PathBuf {
+    tools_dir()
+        .join(format!("cargo-fuzz-{CARGO_FUZZ_VERSION}"))
+        .join("bin/cargo-fuzz")
+}
+
+/// Installs cargo-fuzz unless the cached one runs (about a minute, once).
+pub fn ensure_cargo_fuzz() -> Result<()> {
+    if sh::output(Command::new(cargo_fuzz()).args(["fuzz", "--version"])).is_some() {
+        println!("setup: cargo-fuzz is at {}", cargo_fuzz().display());
+        return Ok(());
+    }
+    let root = tools_dir().join(format!("cargo-fuzz-{CARGO_FUZZ_VERSION}"));
+    println!(
+        "setup: building cargo-fuzz {CARGO_FUZZ_VERSION} into {}",
+        root.display()
+    );
+    let cargo = std::env::var_os("CARGO").unwrap_or_else(|| "cargo".into());
+    sh::run(
+        Command::new(cargo)
+            .args([
+                "install",
+                "--locked",
+                "--version",
+                CARGO_FUZZ_VERSION,
+                "--root",
+            ])
+            .arg(&root)
+            .arg("cargo-fuzz")
+            .env("CARGO_TARGET_DIR", tools_dir().join("cargo-fuzz-build")),
+    )?;
+    if sh::output(Command::new(cargo_fuzz()).args(["fuzz", "--version"])).is_none() {
+        bail!(
+            "{} does not run after `cargo install`",
+            cargo_fuzz().display()
+        );
+    }
+    Ok(())
 }
 
 fn ensure_defmt_print() -> Result<()> {
