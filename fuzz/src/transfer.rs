@@ -2,7 +2,8 @@
 //! after it was provisioned the vector model. Raw frames (any ID, length, payload) sit
 //! beside structured transfer messages that carry real segments of a real image, so the
 //! fuzzer reaches deep into the transfer state machine (windows, gaps, End, the switch,
-//! the trial) instead of stopping at the decoder.
+//! the trial) instead of stopping at the decoder; a whole go-back-N transfer by the
+//! simulated flasher, with segment faults, is one action.
 //!
 //! Invariants checked after every action: the controller always runs a model (only a
 //! completed, verified transfer may replace it, nothing may remove it); the flash never
@@ -11,6 +12,7 @@
 
 use arbitrary::{Arbitrary, Unstructured};
 use embedded_can::{ExtendedId, Frame, StandardId};
+use myogrip_firmware::controller::sim::flasher::{Flasher, Seg};
 use myogrip_firmware::controller::sim::{SimBus, SimFlash, SimWatchdog};
 use myogrip_firmware::controller::{Controller, DeviceConfig};
 use myogrip_shared::network::JOINT_RANGES_CENTIDEG;
@@ -72,6 +74,15 @@ enum Action {
     Samples { count: u8, amp: i16 },
     /// Bus-off on or off.
     BusOff(bool),
+    /// A whole transfer by the simulated go-back-N flasher (`sim::Flasher`): at most
+    /// `budget` frames, segment faults from `faults` (seq mod 64 → drop, duplicate,
+    /// corrupt, swap), an optional cancel after `abort_at` acked segments.
+    Flasher {
+        image: bool,
+        budget: u16,
+        faults: Vec<(u8, u8)>,
+        abort_at: Option<u16>,
+    },
 }
 
 struct Harness {
@@ -226,6 +237,32 @@ impl Harness {
                 }
             }
             Action::BusOff(on) => self.dev.bus_mut().bus_off = on,
+            Action::Flasher {
+                image: i,
+                budget,
+                faults,
+                abort_at,
+            } => {
+                let mut flasher = Flasher::new(image(i));
+                flasher.frame_budget = usize::from(budget);
+                flasher.abort_at = abort_at.map(u32::from);
+                let fault = |seq: u16, attempt: u32| {
+                    // First attempts only, so that resends get through.
+                    let kind = faults
+                        .iter()
+                        .find(|&&(at, _)| attempt == 0 && u16::from(at % 64) == seq % 64)
+                        .map(|&(_, k)| k % 4);
+                    match kind {
+                        None => Seg::Send,
+                        Some(0) => Seg::Drop,
+                        Some(1) => Seg::Duplicate,
+                        Some(2) => Seg::Corrupt,
+                        Some(_) => Seg::Swap,
+                    }
+                };
+                let _ = flasher.run(&mut self.dev, &mut self.now_us, fault);
+                while self.dev.bus_mut().pop_sent().is_some() {}
+            }
         }
     }
 
