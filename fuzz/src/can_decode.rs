@@ -15,10 +15,8 @@ use myogrip_shared::text::candump;
 pub fn run(input: &[u8]) {
     // The whole input as candump text: the log reader never panics either.
     if let Ok(text) = core::str::from_utf8(input) {
-        for line in candump::lines(text) {
-            if let Ok(line) = line {
-                let _ = decode(&line.frame);
-            }
+        for line in candump::lines(text).flatten() {
+            let _ = decode(&line.frame);
         }
     }
 
