@@ -61,89 +61,93 @@ pub fn qemu_arm() -> PathBuf {
 /// read defmt 1.x frames. Built once (minutes) into the tool cache, keyed by version.
 pub const DEFMT_PRINT_VERSION: &str = "1.2.0";
 
-/// The cached `defmt-print`.
-pub fn defmt_print() -> PathBuf {
-    tools_dir()
-        .join(format!("defmt-print-{DEFMT_PRINT_VERSION}"))
-        .join("bin/defmt-print")
+/// A tool `cargo install`ed once into the tool cache, keyed by its version.
+struct CachedTool {
+    /// The crate, which is also the binary's name.
+    name: &'static str,
+    version: &'static str,
+    /// Arguments that make it print its version (to check that it runs).
+    version_args: &'static [&'static str],
 }
+
+const DEFMT_PRINT: CachedTool = CachedTool {
+    name: "defmt-print",
+    version: DEFMT_PRINT_VERSION,
+    version_args: &["--version"],
+};
 
 /// The cargo-fuzz of `cargo xtask fuzz`, built once into the tool cache, keyed by version.
 pub const CARGO_FUZZ_VERSION: &str = "0.13.2";
 
+const CARGO_FUZZ: CachedTool = CachedTool {
+    name: "cargo-fuzz",
+    version: CARGO_FUZZ_VERSION,
+    version_args: &["fuzz", "--version"],
+};
+
+impl CachedTool {
+    fn root(&self) -> PathBuf {
+        tools_dir().join(format!("{}-{}", self.name, self.version))
+    }
+
+    fn binary(&self) -> PathBuf {
+        self.root().join("bin").join(self.name)
+    }
+
+    fn runs(&self) -> bool {
+        sh::output(Command::new(self.binary()).args(self.version_args)).is_some()
+    }
+
+    /// Installs it unless the cached one runs (minutes, once).
+    fn ensure(&self) -> Result<()> {
+        if self.runs() {
+            println!("setup: {} is at {}", self.name, self.binary().display());
+            return Ok(());
+        }
+        let (name, version, root) = (self.name, self.version, self.root());
+        println!(
+            "setup: building {name} {version} into {} (once)",
+            root.display()
+        );
+        let cargo = std::env::var_os("CARGO").unwrap_or_else(|| "cargo".into());
+        sh::run(
+            Command::new(cargo)
+                .args(["install", "--locked", "--version", version, "--root"])
+                .arg(&root)
+                .arg(name)
+                // Its own build folder, not the workspace's (CI may set CARGO_TARGET_DIR).
+                .env(
+                    "CARGO_TARGET_DIR",
+                    tools_dir().join(format!("{name}-build")),
+                ),
+        )?;
+        if !self.runs() {
+            bail!(
+                "{} does not run after `cargo install`",
+                self.binary().display()
+            );
+        }
+        Ok(())
+    }
+}
+
+/// The cached `defmt-print`.
+pub fn defmt_print() -> PathBuf {
+    DEFMT_PRINT.binary()
+}
+
 /// The cached `cargo-fuzz`.
 pub fn cargo_fuzz() -> PathBuf {
-    tools_dir()
-        .join(format!("cargo-fuzz-{CARGO_FUZZ_VERSION}"))
-        .join("bin/cargo-fuzz")
+    CARGO_FUZZ.binary()
 }
 
 /// Installs cargo-fuzz unless the cached one runs (about a minute, once).
 pub fn ensure_cargo_fuzz() -> Result<()> {
-    if sh::output(Command::new(cargo_fuzz()).args(["fuzz", "--version"])).is_some() {
-        println!("setup: cargo-fuzz is at {}", cargo_fuzz().display());
-        return Ok(());
-    }
-    let root = tools_dir().join(format!("cargo-fuzz-{CARGO_FUZZ_VERSION}"));
-    println!(
-        "setup: building cargo-fuzz {CARGO_FUZZ_VERSION} into {}",
-        root.display()
-    );
-    let cargo = std::env::var_os("CARGO").unwrap_or_else(|| "cargo".into());
-    sh::run(
-        Command::new(cargo)
-            .args([
-                "install",
-                "--locked",
-                "--version",
-                CARGO_FUZZ_VERSION,
-                "--root",
-            ])
-            .arg(&root)
-            .arg("cargo-fuzz")
-            .env("CARGO_TARGET_DIR", tools_dir().join("cargo-fuzz-build")),
-    )?;
-    if sh::output(Command::new(cargo_fuzz()).args(["fuzz", "--version"])).is_none() {
-        bail!(
-            "{} does not run after `cargo install`",
-            cargo_fuzz().display()
-        );
-    }
-    Ok(())
+    CARGO_FUZZ.ensure()
 }
 
 fn ensure_defmt_print() -> Result<()> {
-    if sh::output(Command::new(defmt_print()).arg("--version")).is_some() {
-        println!("setup: defmt-print is at {}", defmt_print().display());
-        return Ok(());
-    }
-    let root = tools_dir().join(format!("defmt-print-{DEFMT_PRINT_VERSION}"));
-    println!(
-        "setup: building defmt-print {DEFMT_PRINT_VERSION} into {} (takes minutes, once)",
-        root.display()
-    );
-    let cargo = std::env::var_os("CARGO").unwrap_or_else(|| "cargo".into());
-    sh::run(
-        Command::new(cargo)
-            .args([
-                "install",
-                "--locked",
-                "--version",
-                DEFMT_PRINT_VERSION,
-                "--root",
-            ])
-            .arg(&root)
-            .arg("defmt-print")
-            // Its own build folder, not the workspace's (CI may set CARGO_TARGET_DIR).
-            .env("CARGO_TARGET_DIR", tools_dir().join("defmt-print-build")),
-    )?;
-    if sh::output(Command::new(defmt_print()).arg("--version")).is_none() {
-        bail!(
-            "{} does not run after `cargo install`",
-            defmt_print().display()
-        );
-    }
-    Ok(())
+    DEFMT_PRINT.ensure()
 }
 
 /// apt-get, with `apt-get update` run at most once per setup.
