@@ -79,8 +79,12 @@ impl FaultSet {
     pub const EMG: FaultSet = FaultSet(0xFFFF);
     /// Faults of the hand's reporting: stop motion at the last measured posture.
     pub const HAND_SILENT: FaultSet = FaultSet(0x3F << 16);
+    /// Faults that end a new model's trial (the hand's silences count only once the hand
+    /// was heard: `trial`).
+    pub const TRIAL_FAILURES: FaultSet =
+        FaultSet(ActiveFault::HandNotOperational.bit() | ActiveFault::NetworkStep.bit());
     /// Faults that hold the last targets: EMG, the hand not operational, the network.
-    pub const HOLD: FaultSet = FaultSet(0xFFFF | 0b11 << 23);
+    pub const HOLD: FaultSet = FaultSet(Self::EMG.0 | Self::TRIAL_FAILURES.0);
 
     pub const fn contains(self, fault: ActiveFault) -> bool {
         self.0 & fault.bit() != 0

@@ -150,9 +150,8 @@ where
     /// tick came for [`safety::WATCHDOG_MAX_TICK_GAP_TICKS`] periods (a flash stall, a
     /// stopped ADC).
     pub(super) fn report_tick_overrun(&mut self, now_us: u64) {
-        let gap = u64::from(safety::WATCHDOG_MAX_TICK_GAP_TICKS) * u64::from(self.period_us);
         let since = now_us.saturating_sub(self.last_tick_us);
-        if since <= gap {
+        if !self.ticks_stopped(now_us) {
             self.tick_overrun_reported = false;
         } else if !self.tick_overrun_reported && self.schedule.is_some() {
             self.tick_overrun_reported = true;
@@ -161,9 +160,15 @@ where
         }
     }
 
-    pub(super) fn feed_watchdog(&mut self, now_us: u64) {
+    /// No tick for [`safety::WATCHDOG_MAX_TICK_GAP_TICKS`] control periods: the loop that
+    /// ticks has stopped (the watchdog is not fed, a trial fails, `TickOverrun` is sent).
+    pub(super) fn ticks_stopped(&self, now_us: u64) -> bool {
         let gap = u64::from(safety::WATCHDOG_MAX_TICK_GAP_TICKS) * u64::from(self.period_us);
-        if now_us.saturating_sub(self.last_tick_us) <= gap {
+        now_us.saturating_sub(self.last_tick_us) > gap
+    }
+
+    pub(super) fn feed_watchdog(&mut self, now_us: u64) {
+        if !self.ticks_stopped(now_us) {
             self.watchdog.feed();
             self.counters.watchdog_feeds = self.counters.watchdog_feeds.saturating_add(1);
         }

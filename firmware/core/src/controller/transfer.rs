@@ -684,13 +684,13 @@ where
             .geometry
             .ok_or(SlotStatus::Invalid(slots::SlotError::WriteFailed))?;
         let len = u32::try_from(c.len).unwrap_or(u32::MAX);
-        let mut marks = [false, confirmed]
-            .into_iter()
-            .take(1 + usize::from(confirmed));
-        marks.try_for_each(|confirm| {
-            slots::write_mark(&mut self.flash, &geometry, c.slot, len, confirm)
-                .map_err(SlotStatus::Invalid)
-        })
+        slots::write_mark(&mut self.flash, &geometry, c.slot, len, false)
+            .map_err(SlotStatus::Invalid)?;
+        if confirmed {
+            slots::write_mark(&mut self.flash, &geometry, c.slot, len, true)
+                .map_err(SlotStatus::Invalid)?;
+        }
+        Ok(())
     }
 
     /// Makes the committed image in the buffer the running model, and says so in the boot

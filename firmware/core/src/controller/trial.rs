@@ -55,15 +55,11 @@ where
         let Some(trial) = self.trial else {
             return;
         };
-        let gap = u64::from(safety::WATCHDOG_MAX_TICK_GAP_TICKS) * u64::from(self.period_us);
-        let mut model_faults = FaultSet::EMPTY;
-        model_faults.set(ActiveFault::NetworkStep, true);
-        model_faults.set(ActiveFault::HandNotOperational, true);
         let hand_silent = trial.hand_heard && self.faults.intersects(FaultSet::HAND_SILENT);
-        let failed = self.faults.intersects(model_faults)
+        let failed = self.faults.intersects(FaultSet::TRIAL_FAILURES)
             || hand_silent
             || self.in_bus_off
-            || now_us.saturating_sub(self.last_tick_us) > gap;
+            || self.ticks_stopped(now_us);
         if failed {
             return self.revert(now_us);
         }
