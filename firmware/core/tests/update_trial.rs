@@ -65,7 +65,7 @@ fn a_fault_during_the_trial_reverts_at_once() {
     // The hand reports SafeHold one second into the trial.
     let mut hand = Hand::default();
     hand.state = NodeState::SafeHold;
-    let mut n = (u128::from(now) * u128::from(RATE.get()) / 1_000_000_000) as u64 + 2;
+    let mut n = first_sample_after(now);
     let log = run(&mut dev, &mut hand, n, 1_334, noise(3, 600));
     n += 1_334;
     assert_eq!(reverted_frames(&log), vec![ModelSlot::B.to_u8()]);
@@ -87,7 +87,7 @@ fn an_emg_fault_during_the_trial_restarts_its_period_but_does_not_revert() {
     let new = make_model(53, |_| {});
     let (mut dev, now) = on_trial(&old, &new);
     let mut hand = Hand::default();
-    let mut n = (u128::from(now) * u128::from(RATE.get()) / 1_000_000_000) as u64 + 2;
+    let mut n = first_sample_after(now);
     let mut healthy = noise(5, 600);
     // Half a second into the trial, an electrode saturates for half a second.
     run(&mut dev, &mut hand, n, 1_334, &mut healthy);

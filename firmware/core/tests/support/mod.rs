@@ -338,15 +338,21 @@ pub fn write_slot_marks(
     }
 }
 
+/// The index of the first sample later than `now` (µs).
+pub fn first_sample_after(now: u64) -> u64 {
+    let mut n = (u128::from(now) * u128::from(RATE.get()) / 1_000_000_000) as u64 + 1;
+    while sample_time_us(n) <= now {
+        n += 1;
+    }
+    n
+}
+
 /// Runs the device from `now` for `ms` with a hand that touches nothing and healthy EMG
 /// (1.5 s: long enough for a stored update to find its safe moment,
 /// `safety::SWITCH_QUIET_MS` without contact and no fault). Returns the time after it and
 /// what the device sent.
 pub fn run_quiet(dev: &mut Device, now: u64, ms: u64) -> (u64, Vec<(u64, Message)>) {
-    let mut first = (u128::from(now) * u128::from(RATE.get()) / 1_000_000_000) as u64 + 1;
-    while sample_time_us(first) <= now {
-        first += 1;
-    }
+    let first = first_sample_after(now);
     let count = ms * u64::from(RATE.get()) / 1_000_000;
     let log = run(dev, &mut Hand::default(), first, count, noise(99, 600));
     (sample_time_us(first + count - 1), log)
