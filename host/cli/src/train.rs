@@ -75,6 +75,10 @@ pub struct TrainArgs {
     /// nominal, then jittered; default 1).
     #[arg(long, value_parser = clap::value_parser!(u32).range(1..=100))]
     pub selection_placements: Option<u32>,
+    /// Try every training object at this many placements per individual (nominal, then
+    /// fixed jittered ones; its fitness the mean; default 1).
+    #[arg(long, value_parser = clap::value_parser!(u32).range(1..=16))]
+    pub train_placements: Option<u32>,
     /// Scale of the EMG-input weights in CMA-ES's coordinates (docs/training.md).
     #[arg(long)]
     pub emg_weight_scale: Option<f64>,
@@ -167,6 +171,9 @@ pub fn settings(args: &TrainArgs) -> anyhow::Result<Settings> {
     }
     if let Some(n) = args.selection_placements {
         s.selection_placements = n;
+    }
+    if let Some(n) = args.train_placements {
+        s.train_placements = n;
     }
     if let Some(f) = args.env1_floor {
         s.env1_floor = f.is_on();

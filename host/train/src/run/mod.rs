@@ -86,6 +86,10 @@ pub struct Settings {
     /// Placements (0 = nominal, 1.. jittered) over which the final candidates' held-out
     /// environment-2 fitness is summed to choose the agent (the paper: one).
     pub selection_placements: u32,
+    /// Placements every training object is tried at by every individual, its fitness the
+    /// mean over them: the nominal one (or [`Settings::vary_placement`]'s), then
+    /// [`FIXED_TRAINING_PLACEMENTS`] + 1, + 2, … (the paper: one).
+    pub train_placements: u32,
     /// The scale of the EMG-input weights in CMA-ES's coordinates (1 = the paper's
     /// isotropic start; see [`encoding`]).
     pub emg_weight_scale: f64,
@@ -117,6 +121,7 @@ impl Settings {
             mean_candidate: false,
             vary_placement: false,
             selection_placements: 1,
+            train_placements: 1,
             emg_weight_scale: 1.0,
         }
     }
@@ -125,6 +130,9 @@ impl Settings {
 /// The first object placement of [`Settings::vary_placement`]'s training generations: far
 /// from the placements `myogrip eval --positions N` tries (0..N), so those stay held out.
 pub const TRAINING_PLACEMENTS: u32 = 1_000_000;
+/// Where [`Settings::train_placements`]' fixed extra placements start (held out from
+/// `eval` and from [`TRAINING_PLACEMENTS`]' range alike).
+pub const FIXED_TRAINING_PLACEMENTS: u32 = 2_000_000;
 
 /// How much training a run gets: the paper's budget or a few minutes on two cores.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
@@ -392,11 +400,18 @@ impl Prepared {
             encoding.clone(),
             emg,
             (&cfg, &env1),
-            &training,
+            (&training, &training_placements(settings.train_placements)),
             threads,
         )?;
         Ok(Prepared { pool, encoding })
     }
+}
+
+/// The placements of [`Settings::train_placements`]: nominal, then the fixed extras.
+pub fn training_placements(count: u32) -> Vec<u32> {
+    std::iter::once(0)
+        .chain((1..count.max(1)).map(|k| FIXED_TRAINING_PLACEMENTS + k))
+        .collect()
 }
 
 /// The control step in µs (docs/method.md §6.1) (the period a model stores).
@@ -427,4 +442,38 @@ pub fn cma_config(settings: &Settings) -> CmaConfig {
 /// Writes `path` whole or not at all, replacing it (world's [`files::write_atomic`]).
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> anyhow::Result<()> {
     files::write_atomic(path, bytes, files::Existing::Replace)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use myogrip_world::emg_data::Participant;
+
+    /// With two training placements an object's fitness is the mean of its fitness at
+    /// each placement alone, and the total adds environment 1 once.
+    #[test]
+    fn an_objects_fitness_over_training_placements_is_its_mean() {
+        let mut settings = Settings::paper(EmgSource::synthetic(Participant::A, 1), 3);
+        settings.hidden = 4;
+        let one = Prepared::new(&settings, 1).unwrap();
+        settings.train_placements = 2;
+        let two = Prepared::new(&settings, 1).unwrap();
+        let dims = one.pool.topology().param_count();
+        let x: Vec<f64> = (0..dims).map(|i| (i as f64 * 0.37).sin() * 0.5).collect();
+        let individual = std::slice::from_ref(&x);
+
+        let nominal = one.pool.training(individual).unwrap().remove(0);
+        one.pool.place_objects(FIXED_TRAINING_PLACEMENTS + 1);
+        let extra = one.pool.training(individual).unwrap().remove(0);
+        let both = two.pool.training(individual).unwrap().remove(0);
+
+        assert_eq!(both.env2.len(), 2, "one value per object");
+        for (i, mean) in both.env2.iter().enumerate() {
+            assert_ne!(nominal.env2[i], extra.env2[i], "the placements differ");
+            assert_eq!(*mean, (nominal.env2[i] + extra.env2[i]) / 2.0);
+        }
+        assert_eq!(both.env1, nominal.env1);
+        assert_eq!(both.total, both.env1 + both.env2.iter().sum::<f64>());
+        assert_eq!(training_placements(3), [0, 2_000_001, 2_000_002]);
+    }
 }

@@ -22,19 +22,29 @@ use crate::cmaes::ParallelEvaluator;
 /// One worker's worlds.
 struct Worlds {
     env1: HandWorld,
+    /// Object-major: every placement of the first object, then of the next.
     env2: Vec<HandWorld>,
 }
 
 impl Worlds {
-    fn new(cfg: &WorldConfig, env1: &WorldConfig, objects: &[ObjectSpec]) -> Worlds {
+    fn new(
+        cfg: &WorldConfig,
+        env1: &WorldConfig,
+        objects: &[ObjectSpec],
+        placements: &[u32],
+    ) -> Worlds {
         Worlds {
             env1: HandWorld::new(env1, None, 0),
-            env2: objects
-                .iter()
-                .map(|o| HandWorld::new(cfg, Some(o), 0))
-                .collect(),
+            env2: env2_worlds(cfg, objects, placements),
         }
     }
+}
+
+fn env2_worlds(cfg: &WorldConfig, objects: &[ObjectSpec], placements: &[u32]) -> Vec<HandWorld> {
+    objects
+        .iter()
+        .flat_map(|o| placements.iter().map(|&p| HandWorld::new(cfg, Some(o), p)))
+        .collect()
 }
 
 /// The fitness of one individual, split as the log reports it.
@@ -43,6 +53,7 @@ pub struct Scored {
     /// Σ f1 + Σ over objects Σ f2 (docs/method.md §4.4), higher is better.
     pub total: f64,
     pub env1: f64,
+    /// Per training object: the mean over its training placements.
     pub env2: Vec<f64>,
 }
 
@@ -51,6 +62,9 @@ pub struct FitnessPool {
     topology: Topology,
     cfg: WorldConfig,
     objects: Vec<ObjectSpec>,
+    /// The placements every object is tried at per episode batch; the first is the one
+    /// [`FitnessPool::place_objects`] moves.
+    placements: Vec<u32>,
     encoding: Encoding,
     emg: PreparedEmg,
     workers: ParallelEvaluator,
@@ -61,23 +75,28 @@ pub struct FitnessPool {
 
 impl FitnessPool {
     /// `threads == 0`: one per core. Environment 1 runs in `env1` (it may differ from
-    /// the pickups' `cfg`, e.g. without a floor), environment 2 in `cfg`.
+    /// the pickups' `cfg`, e.g. without a floor), environment 2 in `cfg`, every object at
+    /// each of `placements` (at least one; an object's fitness is its mean over them).
     pub fn new(
         topology: Topology,
         encoding: Encoding,
         emg: PreparedEmg,
         (cfg, env1): (&WorldConfig, &WorldConfig),
-        objects: &[ObjectSpec],
+        (objects, placements): (&[ObjectSpec], &[u32]),
         threads: usize,
     ) -> anyhow::Result<FitnessPool> {
+        if placements.is_empty() {
+            return Err(anyhow!("a fitness pool needs at least one placement"));
+        }
         let workers = ParallelEvaluator::new(threads)?;
         let worlds = (0..=workers.threads())
-            .map(|_| Mutex::new(Worlds::new(cfg, env1, objects)))
+            .map(|_| Mutex::new(Worlds::new(cfg, env1, objects, placements)))
             .collect();
         Ok(FitnessPool {
             topology,
             cfg: *cfg,
             objects: objects.to_vec(),
+            placements: placements.to_vec(),
             encoding,
             emg,
             workers,
@@ -97,17 +116,15 @@ impl FitnessPool {
         &self.emg
     }
 
-    /// Rebuilds every worker's environment-2 worlds with the objects at placement
-    /// `position_index` (0 = nominal, see `physics::objects`): the episodes that follow, of
-    /// any individual on any thread, all see that placement.
+    /// Rebuilds every worker's environment-2 worlds with the objects' first placement at
+    /// `position_index` (0 = nominal, see `physics::objects`; the other placements stay):
+    /// the episodes that follow, of any individual on any thread, all see that placement.
     pub fn place_objects(&self, position_index: u32) {
+        let mut placements = self.placements.clone();
+        placements[0] = position_index;
         for worlds in &self.worlds {
             let mut w = worlds.lock().unwrap_or_else(|poison| poison.into_inner());
-            w.env2 = self
-                .objects
-                .iter()
-                .map(|o| HandWorld::new(&self.cfg, Some(o), position_index))
-                .collect();
+            w.env2 = env2_worlds(&self.cfg, &self.objects, &placements);
         }
     }
 
@@ -122,10 +139,15 @@ impl FitnessPool {
                 &mut w.env1,
                 &mut w.env2,
             )?;
+            let env2: Vec<f64> = f
+                .env2
+                .chunks(self.placements.len())
+                .map(|per_placement| mean(per_placement))
+                .collect();
             Ok(Scored {
-                total: f.total,
+                total: f.env1 + env2.iter().sum::<f64>(),
                 env1: f.env1,
-                env2: f.env2,
+                env2,
             })
         })
     }
@@ -135,7 +157,8 @@ impl FitnessPool {
     pub fn heldout(&self, population: &[Vec<f64>]) -> anyhow::Result<Vec<f64>> {
         self.map(population, |w, x| {
             let controller = self.controller(x)?;
-            env2_total(&controller, &self.emg.heldout_env2, &mut w.env2)
+            let total = env2_total(&controller, &self.emg.heldout_env2, &mut w.env2)?;
+            Ok(total / self.placements.len() as f64)
         })
     }
 
@@ -166,6 +189,10 @@ impl FitnessPool {
             .into_iter()
             .collect()
     }
+}
+
+fn mean(values: &[f64]) -> f64 {
+    values.iter().sum::<f64>() / values.len() as f64
 }
 
 /// Σ over `worlds` of one environment-2 episode each on `emg`, every world reset first.

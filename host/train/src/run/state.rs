@@ -10,7 +10,7 @@ use super::{LogRow, Settings, cma_config, write_atomic};
 use crate::cmaes::{Cma, CmaCheckpoint};
 
 /// Bumped whenever the layout changes; an older checkpoint is refused by name.
-pub const TRAIN_STATE_VERSION: u32 = 2;
+pub const TRAIN_STATE_VERSION: u32 = 3;
 const MAGIC: &[u8; 8] = b"MYOGTRN\0";
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -64,7 +64,8 @@ impl TrainState {
         if version != TRAIN_STATE_VERSION {
             bail!(
                 "{}: checkpoint version {version}, this myogrip reads {TRAIN_STATE_VERSION} \
-                 (version 1 predates the wiring, calibration and environment-1 settings)",
+                 (version 1 predates the wiring, calibration and environment-1 settings, \
+                 version 2 the training placements)",
                 path.display(),
             );
         }
