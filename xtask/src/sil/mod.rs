@@ -9,7 +9,7 @@
 //! environment, Cargo features (`extra_features` as `package/feature` for the extra
 //! executables), a host-side `prepare` step (e.g. make the model file), whether to build in
 //! release, and a wall-clock limit for the whole boot. Everything is built for the host
-//! (x86-64, glibc) with one `cargo build` per executable, in the workspace's target folder;
+//! (x86-64, glibc) with one `cargo build` per test binary (its extra executables included), in the workspace's target folder;
 //! the runner copies each executable (debug info stripped) and every library `ldd` names,
 //! at the same paths, into the initramfs. `cargo xtask sil NAME` runs one binary.
 //!
@@ -60,8 +60,8 @@ pub struct SilBinary {
     pub features: &'static [&'static str],
     /// Other executables the tests start, as (package, bin).
     pub extra_bins: &'static [(&'static str, &'static str)],
-    /// Features for the extra executables' builds, as `package/feature` (each build takes
-    /// those of its package, e.g. a board feature a `required-features` bin needs).
+    /// Features of the extra executables' packages, as `package/feature` (e.g. a board
+    /// feature a `required-features` bin needs).
     pub extra_features: &'static [&'static str],
     /// Runs on the host before the build, e.g. to make a model file listed in `files`.
     pub prepare: Option<fn() -> Result<()>>,
@@ -94,7 +94,8 @@ pub const SIL_BINARIES: &[SilBinary] = &[
         extra_bins: &[],
         extra_features: &[],
         prepare: None,
-        release: false,
+        // In release like `sil`: the two share that build's dependencies.
+        release: true,
         // The smoke test checks that these arrive as documented.
         files: &["tests/Cargo.toml"],
         args: &["--quoted", "it's a test"],
@@ -244,36 +245,45 @@ fn target_dir() -> PathBuf {
     }
 }
 
-/// Builds `binary` and its extra executables; returns what its boot carries.
+/// Builds `binary` and its extra executables in one `cargo build` (one feature
+/// resolution, so the packages share every dependency build); returns what its boot
+/// carries.
 fn build(binary: &SilBinary, release: bool) -> Result<vm::Guest> {
     let profile = if release { "release" } else { "debug" };
-    let build_one = |package: &str, bin: &str, features: &[&str]| -> Result<PathBuf> {
-        let mut cmd = cargo();
-        cmd.args(["build", "-p", package, "--bin", bin]);
-        if !features.is_empty() {
-            cmd.args(["--features", &features.join(",")]);
-        }
-        if release {
-            cmd.arg("--release");
-        }
-        sh::run(&mut cmd)?;
-        let exe = target_dir().join(profile).join(bin);
-        exe.is_file()
-            .then_some(exe.clone())
-            .with_context(|| format!("`cargo build` made no {}", exe.display()))
-    };
+    let bins: Vec<(&str, &str)> = std::iter::once((binary.package, binary.bin))
+        .chain(binary.extra_bins.iter().copied())
+        .collect();
+    let mut cmd = cargo();
+    cmd.arg("build");
+    let mut packages: Vec<&str> = bins.iter().map(|(package, _)| *package).collect();
+    packages.sort_unstable();
+    packages.dedup();
+    for package in packages {
+        cmd.args(["-p", package]);
+    }
+    for (_, bin) in &bins {
+        cmd.args(["--bin", bin]);
+    }
+    let features: Vec<String> = binary
+        .features
+        .iter()
+        .map(|f| format!("{}/{f}", binary.package))
+        .chain(binary.extra_features.iter().map(|f| (*f).to_owned()))
+        .collect();
+    if !features.is_empty() {
+        cmd.args(["--features", &features.join(",")]);
+    }
+    if release {
+        cmd.arg("--release");
+    }
+    sh::run(&mut cmd)?;
     let mut guest = vm::Guest::default();
-    guest
-        .binaries
-        .push(build_one(binary.package, binary.bin, binary.features)?);
-    for (package, bin) in binary.extra_bins {
-        let prefix = format!("{package}/");
-        let features: Vec<&str> = binary
-            .extra_features
-            .iter()
-            .filter_map(|f| f.strip_prefix(prefix.as_str()))
-            .collect();
-        guest.binaries.push(build_one(package, bin, &features)?);
+    for (_, bin) in &bins {
+        let exe = target_dir().join(profile).join(bin);
+        if !exe.is_file() {
+            bail!("`cargo build` made no {}", exe.display());
+        }
+        guest.binaries.push(exe);
     }
     for file in binary.files {
         let host = sh::root().join(file);
