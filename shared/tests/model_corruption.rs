@@ -4,7 +4,9 @@
 mod model_support;
 
 use model_support::{default_file, fix_crc, frame};
-use myogrip_shared::model::{HEADER_LEN, MAX_BODY_BYTES, MAX_MODEL_BYTES, Model, ModelError};
+use myogrip_shared::model::{
+    HEADER_LEN, MAX_BODY_BYTES, MAX_MODEL_BYTES, Model, ModelError, SIGNATURE_BLOCK_LEN,
+};
 use proptest::prelude::*;
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -65,7 +67,10 @@ fn every_single_byte_corruption_is_rejected_with_a_sensible_error() {
     let file = default_file(4);
     let mut damaged = file.clone();
     let mut count = 0usize;
-    for pos in 0..file.len() {
+    // The signature block is the signature check's (tests/signature.rs): the decoder
+    // reads past it.
+    let block_at = file.len() - SIGNATURE_BLOCK_LEN;
+    for pos in 0..block_at {
         for value in corruptions(file[pos]) {
             damaged[pos] = value;
             let err = Model::decode(&damaged).expect_err("corruption accepted");
@@ -79,7 +84,8 @@ fn every_single_byte_corruption_is_rejected_with_a_sensible_error() {
                         | ModelError::TrailingBytes { .. }
                         | ModelError::TooLarge { .. }
                 ),
-                // Body and CRC: only the checksum can tell.
+                // Body and CRC: only the checksum can tell (a version of the format
+                // that has no signature block reads the length as wrong).
                 _ => matches!(err, ModelError::CrcMismatch { .. }),
             };
             assert!(sensible, "byte {pos} = {value:#04x}: {err:?}");
@@ -99,7 +105,7 @@ fn body_mutations_with_valid_crc_never_panic_and_accepted_ones_are_canonical() {
     let mut rng = ChaCha8Rng::seed_from_u64(55);
     let mut accepted = 0usize;
     let mut rejected = 0usize;
-    for pos in HEADER_LEN..file.len() - 4 {
+    for pos in HEADER_LEN..file.len() - 4 - SIGNATURE_BLOCK_LEN {
         for _ in 0..3 {
             let mut damaged = file.clone();
             damaged[pos] = rng.random();

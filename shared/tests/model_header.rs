@@ -6,8 +6,8 @@ mod model_support;
 
 use myogrip_shared::emg::{FeatureParams, MAX_CHANNELS};
 use myogrip_shared::model::{
-    CRC, CRC_LEN, HEADER_LEN, Header, JointTable, MAX_BODY_BYTES, Model, ModelError, TimeBase,
-    WeightFormat,
+    CRC, CRC_LEN, HEADER_LEN, Header, JointTable, MAX_BODY_BYTES, Model, ModelError,
+    SIGNATURE_BLOCK_LEN, TimeBase, WeightFormat,
 };
 use myogrip_shared::network::{JointRangeCentideg, Topology, Wiring};
 use myogrip_shared::units::MilliHertz;
@@ -26,64 +26,72 @@ fn header_table() {
     #[rustfmt::skip]
     let cases: &[(&[u8], Result<Header, ModelError>)] = &[
         // magic           version     flags       body length (LE)
-        (&[b'M', b'Y', b'O', b'G', 0x02, 0x00, 0x00, 0x00, 0xCB, 0x00, 0x00, 0x00],
-            Ok(Header { version: 2, flags: 0, body_len: 203 })),
-        (&[b'M', b'Y', b'O', b'G', 0x02, 0x00, 0x00, 0x00, 0x84, 0x0D, 0x00, 0x00],
-            Ok(Header { version: 2, flags: 0, body_len: 0x0D84 })),
-        (&[b'M', b'Y', b'O', b'G', 0x02, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00],
-            Ok(Header { version: 2, flags: 0, body_len: 0 })),
         (&[b'M', b'Y', b'O', b'G', 0x03, 0x00, 0x00, 0x00, 0xCB, 0x00, 0x00, 0x00],
-            Err(ModelError::UnsupportedVersion { found: 3 })),
+            Ok(Header { version: 3, flags: 0, body_len: 203 })),
+        (&[b'M', b'Y', b'O', b'G', 0x03, 0x00, 0x00, 0x00, 0x84, 0x0D, 0x00, 0x00],
+            Ok(Header { version: 3, flags: 0, body_len: 0x0D84 })),
+        (&[b'M', b'Y', b'O', b'G', 0x03, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00],
+            Ok(Header { version: 3, flags: 0, body_len: 0 })),
+        (&[b'M', b'Y', b'O', b'G', 0x04, 0x00, 0x00, 0x00, 0xCB, 0x00, 0x00, 0x00],
+            Err(ModelError::UnsupportedVersion { found: 4 })),
         (&[b'M', b'Y', b'O', b'G', 0x00, 0x00, 0x00, 0x00, 0xCB, 0x00, 0x00, 0x00],
             Err(ModelError::UnsupportedVersion { found: 0 })),
         (&[b'M', b'Y', b'O', b'G', 0x00, 0x01, 0x00, 0x00, 0xCB, 0x00, 0x00, 0x00],
             Err(ModelError::UnsupportedVersion { found: 0x0100 })),
-        (&[b'M', b'Y', b'O', b'G', 0x02, 0x00, 0x01, 0x00, 0xCB, 0x00, 0x00, 0x00],
+        (&[b'M', b'Y', b'O', b'G', 0x03, 0x00, 0x01, 0x00, 0xCB, 0x00, 0x00, 0x00],
             Err(ModelError::UnsupportedFlags { found: 1 })),
-        (&[b'M', b'Y', b'O', b'G', 0x02, 0x00, 0x00, 0x80, 0xCB, 0x00, 0x00, 0x00],
+        (&[b'M', b'Y', b'O', b'G', 0x03, 0x00, 0x00, 0x80, 0xCB, 0x00, 0x00, 0x00],
             Err(ModelError::UnsupportedFlags { found: 0x8000 })),
-        (&[b'M', b'Y', b'O', b'G', 0x02, 0x00, 0x00, 0x00, 0xFF, 0xFF, 0xFF, 0xFF],
+        (&[b'M', b'Y', b'O', b'G', 0x03, 0x00, 0x00, 0x00, 0xFF, 0xFF, 0xFF, 0xFF],
             Err(ModelError::TooLarge { body_len: u32::MAX, max: MAX_BODY_BYTES as u32 })),
-        (&[b'M', b'Y', b'O', b'H', 0x02, 0x00, 0x00, 0x00, 0xCB, 0x00, 0x00, 0x00],
+        (&[b'M', b'Y', b'O', b'H', 0x03, 0x00, 0x00, 0x00, 0xCB, 0x00, 0x00, 0x00],
             Err(ModelError::BadMagic { found: *b"MYOH" })),
-        (&[b'G', b'O', b'Y', b'M', 0x02, 0x00, 0x00, 0x00, 0xCB, 0x00, 0x00, 0x00],
+        (&[b'G', b'O', b'Y', b'M', 0x03, 0x00, 0x00, 0x00, 0xCB, 0x00, 0x00, 0x00],
             Err(ModelError::BadMagic { found: *b"GOYM" })),
         // Short input: a matching prefix is a truncation, a wrong one a foreign file.
         (&[], Err(ModelError::Truncated { need: 12, have: 0 })),
         (b"MY", Err(ModelError::Truncated { need: 12, have: 2 })),
         (b"MX", Err(ModelError::BadMagic { found: [b'M', b'X', 0, 0] })),
-        (&[b'M', b'Y', b'O', b'G', 0x02, 0x00, 0x00, 0x00, 0xCB, 0x00, 0x00],
+        (&[b'M', b'Y', b'O', b'G', 0x03, 0x00, 0x00, 0x00, 0xCB, 0x00, 0x00],
             Err(ModelError::Truncated { need: 12, have: 11 })),
     ];
     for (bytes, expected) in cases {
         assert_eq!(Header::parse(bytes), *expected, "bytes {bytes:02x?}");
         if let Ok(header) = expected {
             assert_eq!(&header.to_bytes()[..], *bytes);
-            assert_eq!(header.total_len(), 12 + header.body_len as usize + 4);
+            assert_eq!(header.total_len(), 12 + header.body_len as usize + 4 + 80);
         }
     }
     assert_eq!((HEADER_LEN, CRC_LEN), (12, 4));
-    // Version 1 is read only with the `read-v1` feature.
-    let v1 = [
-        b'M', b'Y', b'O', b'G', 0x01, 0x00, 0x00, 0x00, 0xCB, 0x00, 0x00, 0x00,
-    ];
-    let expected = if cfg!(feature = "read-v1") {
-        Ok(Header {
-            version: 1,
-            flags: 0,
-            body_len: 203,
-        })
-    } else {
-        Err(ModelError::UnsupportedVersion { found: 1 })
-    };
-    assert_eq!(Header::parse(&v1), expected);
+    // Versions 1 and 2 are read only with the `read-v1` feature, and have no signature
+    // block.
+    for version in [1u8, 2] {
+        let old = [
+            b'M', b'Y', b'O', b'G', version, 0x00, 0x00, 0x00, 0xCB, 0x00, 0x00, 0x00,
+        ];
+        let expected = if cfg!(feature = "read-v1") {
+            Ok(Header {
+                version: u16::from(version),
+                flags: 0,
+                body_len: 203,
+            })
+        } else {
+            Err(ModelError::UnsupportedVersion {
+                found: u16::from(version),
+            })
+        };
+        assert_eq!(Header::parse(&old), expected);
+        if let Ok(header) = expected {
+            assert_eq!(header.total_len(), 12 + 203 + 4);
+        }
+    }
 }
 
 #[test]
 fn body_length_limit_is_inclusive() {
     let at = (MAX_BODY_BYTES as u32).to_le_bytes();
     let over = (MAX_BODY_BYTES as u32 + 1).to_le_bytes();
-    let mut bytes = *b"MYOG\x02\x00\x00\x00\x00\x00\x00\x00";
+    let mut bytes = *b"MYOG\x03\x00\x00\x00\x00\x00\x00\x00";
     bytes[8..].copy_from_slice(&at);
     assert_eq!(
         Header::parse(&bytes).map(|h| h.body_len),
@@ -119,7 +127,7 @@ fn tiny_features() -> FeatureParams {
 /// with a ten-line Python encoder; the CRC (the only value not derivable by hand) with
 /// Python's `zlib.crc32` over bytes 0..216.
 #[rustfmt::skip]
-const TINY_FILE: [u8; 220] = [
+const TINY_FILE_V2: [u8; 220] = [
     // header: magic, version 2, flags 0, body length 204 (0xCC)
     b'M', b'Y', b'O', b'G', 0x02, 0x00, 0x00, 0x00, 0xCC, 0x00, 0x00, 0x00,
     // topology: inputs 6, hidden 1, outputs 16 (raw u8s), wiring Full = variant 2
@@ -164,6 +172,25 @@ const TINY_FILE: [u8; 220] = [
     // CRC-32/ISO-HDLC of the 216 bytes above, LE: 0x8B9EC926
     0x26, 0xC9, 0x9E, 0x8B,
 ];
+
+/// [`TINY_FILE_V2`] as version 3: the version byte 3, the CRC over the changed header
+/// (Python's `zlib.crc32` of bytes 0..216: 0xF8A1332D), then an unsigned signature
+/// block (counter 0, key id 0, signature 0: 80 zero bytes).
+const TINY_FILE: [u8; 300] = {
+    let mut file = [0u8; 300];
+    let mut i = 0;
+    while i < 216 {
+        file[i] = TINY_FILE_V2[i];
+        i += 1;
+    }
+    file[4] = 0x03;
+    let crc: [u8; 4] = [0x2D, 0x33, 0xA1, 0xF8];
+    file[216] = crc[0];
+    file[217] = crc[1];
+    file[218] = crc[2];
+    file[219] = crc[3];
+    file
+};
 
 /// The tiny model's version-1 file (no wiring byte: read as `Wiring::Full`), byte by byte. Derived by hand from the layout in
 /// `shared::model` and the postcard wire spec (unsigned integers as LEB128 varints, 7 bits
@@ -265,14 +292,14 @@ fn pinned_bytes_decode_to_the_tiny_model_without_copying() {
     assert_eq!(
         header,
         Header {
-            version: 2,
+            version: 3,
             flags: 0,
             body_len: 204
         }
     );
     assert_eq!(model, tiny_model());
     // Zero copy: the weights are the file's own 80 bytes just before the CRC.
-    let weights_at = TINY_FILE.len() - CRC_LEN - 80;
+    let weights_at = TINY_FILE.len() - SIGNATURE_BLOCK_LEN - CRC_LEN - 80;
     assert!(core::ptr::eq(
         model.weights.as_ptr(),
         TINY_FILE[weights_at..].as_ptr()
@@ -298,6 +325,31 @@ fn version_1_files_read_as_full_wiring_and_upgrade_on_encode() {
     assert_eq!(&buf[..n], &TINY_FILE[..]);
 }
 
+/// With `read-v1`, a version-2 file (no signature block) decodes to the same model and
+/// re-encodes as version 3, unsigned.
+#[cfg(feature = "read-v1")]
+#[test]
+fn version_2_files_read_and_upgrade_on_encode() {
+    let (header, model) = Model::decode_with_header(&TINY_FILE_V2).unwrap();
+    assert_eq!((header.version, header.body_len), (2, 204));
+    assert_eq!(model, tiny_model());
+    assert_eq!(myogrip_shared::model::SignatureBlock::of(&TINY_FILE_V2), None);
+    let mut buf = [0u8; 512];
+    let n = model.encode(&mut buf).unwrap();
+    assert_eq!(&buf[..n], &TINY_FILE[..]);
+}
+
+/// Without `read-v1` (the firmware), a version-2 file is refused by its version, never
+/// read as a version-3 file with its last bytes as a signature.
+#[cfg(not(feature = "read-v1"))]
+#[test]
+fn version_2_files_are_refused_by_their_version() {
+    assert_eq!(
+        Model::decode(&TINY_FILE_V2),
+        Err(ModelError::UnsupportedVersion { found: 2 })
+    );
+}
+
 /// Without `read-v1` (the firmware), a version-1 file is refused by its version.
 #[cfg(not(feature = "read-v1"))]
 #[test]
@@ -315,10 +367,10 @@ fn wiring_byte_is_pinned_and_checked() {
     let wiring_at = HEADER_LEN + 3;
     assert_eq!(TINY_FILE[wiring_at], 2);
     let mut file = TINY_FILE;
-    let recrc = |file: &mut [u8; 220]| {
-        let n = file.len() - CRC_LEN;
+    let recrc = |file: &mut [u8; 300]| {
+        let n = file.len() - SIGNATURE_BLOCK_LEN - CRC_LEN;
         let crc = CRC.checksum(&file[..n]).to_le_bytes();
-        file[n..].copy_from_slice(&crc);
+        file[n..n + CRC_LEN].copy_from_slice(&crc);
     };
     file[wiring_at] = 3;
     recrc(&mut file);

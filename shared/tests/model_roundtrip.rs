@@ -182,7 +182,7 @@ fn body_overhead_bound_holds_for_the_longest_fields() {
         },
         weights: &weights,
     };
-    let body = worst.encoded_len().unwrap() - 16;
+    let body = worst.encoded_len().unwrap() - 16 - myogrip_shared::model::SIGNATURE_BLOCK_LEN;
     println!(
         "worst-case body {body} bytes, of which {} not weights",
         body - MAX_WEIGHT_BYTES
@@ -192,6 +192,6 @@ fn body_overhead_bound_holds_for_the_longest_fields() {
     assert_eq!(MAX_WEIGHT_BYTES, 2 * (64 * (13 + 64 + 1) + 16 * (64 + 1)));
     assert_eq!(
         myogrip_shared::model::MAX_MODEL_BYTES,
-        12 + 256 + 12_064 + 4
+        12 + 256 + 12_064 + 4 + 80
     );
 }

@@ -2,7 +2,8 @@
 
 use super::{
     BodyError, CRC, CRC_LEN, EncodeError, Field, HEADER_LEN, Header, MAX_BODY_BYTES,
-    MAX_CONTROL_PERIOD_US, MIN_CONTROL_PERIOD_US, Model, ModelError, ShapeError,
+    MAX_CONTROL_PERIOD_US, MIN_CONTROL_PERIOD_US, Model, ModelError, SIGNATURE_BLOCK_LEN,
+    ShapeError, SignatureBlock,
 };
 use crate::joints::{JOINT_COUNT, TOUCH_COUNT};
 use crate::network::NetworkQ;
@@ -105,11 +106,12 @@ impl<'a> Model<'a> {
     /// Bytes of the encoded file, or `None` if postcard cannot size it (never expected).
     pub fn encoded_len(&self) -> Option<usize> {
         let body = body_size(self).ok()?;
-        body.checked_add(HEADER_LEN + CRC_LEN)
+        body.checked_add(HEADER_LEN + CRC_LEN + SIGNATURE_BLOCK_LEN)
     }
 
-    /// Validates, then writes the whole file to the start of `out`; returns its length.
-    /// Nothing is written unless the model is valid and fits.
+    /// Validates, then writes the whole file, unsigned ([`SignatureBlock::UNSIGNED`]), to
+    /// the start of `out`; returns its length. Nothing is written unless the model is valid
+    /// and fits.
     pub fn encode(&self, out: &mut [u8]) -> Result<usize, EncodeError> {
         self.validate().map_err(EncodeError::Invalid)?;
         let body_len = body_size(self).map_err(|_| EncodeError::Serialize)?;
@@ -120,14 +122,16 @@ impl<'a> Model<'a> {
             let max = MAX_BODY_BYTES as u32;
             return Err(EncodeError::Invalid(ModelError::TooLarge { body_len, max }));
         }
-        let total = HEADER_LEN + body_len + CRC_LEN;
+        let total = HEADER_LEN + body_len + CRC_LEN + SIGNATURE_BLOCK_LEN;
         let have = out.len();
         let Some(file) = out.get_mut(..total) else {
             return Err(EncodeError::BufferTooSmall { need: total, have });
         };
         // body_len <= MAX_BODY_BYTES fits u32.
         let header = Header::new(body_len as u32);
-        let (covered, crc_out) = file.split_at_mut(HEADER_LEN + body_len);
+        let (covered, rest) = file.split_at_mut(HEADER_LEN + body_len);
+        let (crc_out, block_out) = rest.split_at_mut(CRC_LEN);
+        block_out.copy_from_slice(&SignatureBlock::UNSIGNED.to_bytes());
         let (header_out, body_out) = covered.split_at_mut(HEADER_LEN);
         header_out.copy_from_slice(&header.to_bytes());
         let written = postcard::to_slice(self, body_out).map_err(|_| EncodeError::Serialize)?;
@@ -149,11 +153,8 @@ impl<'a> Model<'a> {
     pub fn decode_with_header(bytes: &'a [u8]) -> Result<(Header, Model<'a>), ModelError> {
         let header = Header::parse(bytes)?;
         header.check_len(bytes.len())?;
-        let total = header.total_len();
-        let (covered, crc_bytes) = bytes.split_at(total - CRC_LEN);
-        let mut stored = [0u8; CRC_LEN];
-        stored.copy_from_slice(crc_bytes);
-        let stored = u32::from_le_bytes(stored);
+        let (covered, rest) = bytes.split_at(header.crc_end() - CRC_LEN);
+        let stored = u32::from_le_bytes(rest.first_chunk::<CRC_LEN>().copied().unwrap_or_default());
         let computed = CRC.checksum(covered);
         if stored != computed {
             return Err(ModelError::CrcMismatch { stored, computed });

@@ -1,15 +1,16 @@
 //! The fixed 12-byte header in front of the body.
 
 use super::{
-    CRC_LEN, FORMAT_VERSION, FORMAT_VERSION_V1, HEADER_LEN, MAGIC, MAX_BODY_BYTES, ModelError,
+    CRC_LEN, FORMAT_VERSION, FORMAT_VERSION_V1, FORMAT_VERSION_V2, HEADER_LEN, MAGIC,
+    MAX_BODY_BYTES, ModelError, SIGNATURE_BLOCK_LEN,
 };
 
 /// The header's fields after the magic.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
 pub struct Header {
-    /// Format version, bytes `[4..6]` ([`FORMAT_VERSION`]; [`FORMAT_VERSION_V1`] is read
-    /// with the `read-v1` feature).
+    /// Format version, bytes `[4..6]` ([`FORMAT_VERSION`]; [`FORMAT_VERSION_V1`] and
+    /// [`FORMAT_VERSION_V2`] are read with the `read-v1` feature).
     pub version: u16,
     /// Flags, bytes `[6..8]`: none are defined, so 0 in every accepted file.
     pub flags: u16,
@@ -31,7 +32,22 @@ impl Header {
     /// Length of the whole file this header announces. Only meaningful for a header that
     /// [`Header::parse`] accepted (its body length is bounded, so this cannot overflow).
     pub const fn total_len(&self) -> usize {
+        self.crc_end() + self.signature_len()
+    }
+
+    /// End of the CRC: where the signature block starts (version 3) or the file ends.
+    pub const fn crc_end(&self) -> usize {
         HEADER_LEN + self.body_len as usize + CRC_LEN
+    }
+
+    /// Bytes of the signature block: [`SIGNATURE_BLOCK_LEN`] from version 3 on, none
+    /// before (such a file is unsigned).
+    pub const fn signature_len(&self) -> usize {
+        if self.version >= FORMAT_VERSION {
+            SIGNATURE_BLOCK_LEN
+        } else {
+            0
+        }
     }
 
     /// Checks a whole file's length, `size` bytes, against [`Header::total_len`]: shorter is
@@ -85,7 +101,8 @@ impl Header {
         };
         let version = u16::from_le_bytes([fixed[4], fixed[5]]);
         let readable = version == FORMAT_VERSION
-            || (cfg!(feature = "read-v1") && version == FORMAT_VERSION_V1);
+            || (cfg!(feature = "read-v1")
+                && (version == FORMAT_VERSION_V1 || version == FORMAT_VERSION_V2));
         if !readable {
             return Err(ModelError::UnsupportedVersion { found: version });
         }
@@ -115,7 +132,7 @@ mod tests {
     #[test]
     fn check_len_accepts_only_the_announced_length() {
         let header = Header::new(203);
-        let total = HEADER_LEN + 203 + CRC_LEN;
+        let total = HEADER_LEN + 203 + CRC_LEN + SIGNATURE_BLOCK_LEN;
         assert_eq!(header.check_len(total), Ok(()));
         assert_eq!(
             header.check_len(total - 1),
@@ -145,7 +162,14 @@ mod tests {
                 have: usize::MAX
             })
         );
-        // An empty body: the file is header and CRC only.
-        assert_eq!(Header::new(0).check_len(HEADER_LEN + CRC_LEN), Ok(()));
+        // An empty body: the file is header, CRC and signature block only.
+        let empty = HEADER_LEN + CRC_LEN + SIGNATURE_BLOCK_LEN;
+        assert_eq!(Header::new(0).check_len(empty), Ok(()));
+        // Version 2 has no signature block.
+        let v2 = Header {
+            version: FORMAT_VERSION_V2,
+            ..Header::new(0)
+        };
+        assert_eq!(v2.check_len(HEADER_LEN + CRC_LEN), Ok(()));
     }
 }

@@ -2,16 +2,23 @@
 //! self-checking blob (docs/method.md §6.13: feature parameters (§6.4), control period
 //! (§6.1) and EMG time base (§6.2) travel with the weights).
 //!
-//! # Byte layout (format version 2)
+//! # Byte layout (format version 3)
 //!
-//! | bytes            | content                                                        |
-//! | ---------------- | -------------------------------------------------------------- |
-//! | `[0..4]`         | magic `b"MYOG"`                                                |
-//! | `[4..6]`         | format version, `u16` LE ([`FORMAT_VERSION`])                  |
-//! | `[6..8]`         | flags, `u16` LE; none are defined, so it must be 0             |
-//! | `[8..12]`        | body length `n`, `u32` LE                                      |
-//! | `[12..12+n]`     | body: [`Model`] in postcard                                    |
-//! | `[12+n..16+n]`   | CRC-32 (`CRC_32_ISO_HDLC`), `u32` LE, over bytes `[0..12+n]`   |
+//! | bytes              | content                                                        |
+//! | ------------------ | -------------------------------------------------------------- |
+//! | `[0..4]`           | magic `b"MYOG"`                                                |
+//! | `[4..6]`           | format version, `u16` LE ([`FORMAT_VERSION`])                  |
+//! | `[6..8]`           | flags, `u16` LE; none are defined, so it must be 0             |
+//! | `[8..12]`          | body length `n`, `u32` LE                                      |
+//! | `[12..12+n]`       | body: [`Model`] in postcard                                    |
+//! | `[12+n..16+n]`     | CRC-32 (`CRC_32_ISO_HDLC`), `u32` LE, over bytes `[0..12+n]`   |
+//! | `[16+n..24+n]`     | counter, `u64` LE: the signer's, rises with every signed model (anti-rollback) |
+//! | `[24+n..32+n]`     | key id: the first 8 bytes of the signer's Ed25519 public key; all zero = unsigned |
+//! | `[32+n..96+n]`     | Ed25519 signature (RFC 8032) over bytes `[0..32+n]`; all zero when unsigned |
+//!
+//! The last three fields are the signature block ([`signature`]): the counter and key id
+//! are inside what is signed, so neither can be changed without the key. The CRC covers
+//! header and body only, so signing (which writes the block) leaves it as it is.
 //!
 //! The body is postcard (varint integers, zig-zag for signed, `f32` as 4 LE bytes, enums
 //! as a varint variant index, structs and arrays as their fields in order) of these fields:
@@ -30,26 +37,33 @@
 //! Decoding checks, in this order, and stops at the first failure ([`ModelError`]):
 //! magic, version, flags, announced body length ≤ [`MAX_BODY_BYTES`], file length
 //! (truncated / trailing bytes), CRC, postcard parse (canonical, nothing left over), then
-//! [`Model::validate`].
+//! [`Model::validate`]. Decoding does not check the signature: that takes the trusted key
+//! and, on a device, many polls ([`verify`], with the `verify` feature).
 //!
 //! A file is accepted only if it is the canonical postcard encoding of a model that passes
-//! [`Model::validate`], so `encode(decode(bytes)) == bytes` for every accepted file of the
-//! current version.
+//! [`Model::validate`], so `encode(decode(bytes)) == bytes` for every accepted unsigned
+//! file of the current version ([`Model::encode`] writes an unsigned block).
 //!
 //! # Versions
 //!
-//! - 2 (written): the topology names its [`Wiring`].
-//! - 1 (read with the `read-v1` feature, which the host tools enable): the same body
+//! - 3 (written): version 2 and the signature block.
+//! - 2 (read with the `read-v1` feature): no signature block, so always unsigned; a
+//!   device refuses it as unsigned ([`FORMAT_VERSION_V2`]).
+//! - 1 (read with the `read-v1` feature, which the host tools enable): the version-2 body
 //!   without the wiring byte; its networks are all [`Wiring::Full`], and it decodes as such
-//!   (re-encoding writes version 2). Without the feature (the firmware) and for any other
+//!   (re-encoding writes version 3). Without the feature (the firmware) and for any other
 //!   version the file is refused as [`ModelError::UnsupportedVersion`].
 
 mod codec;
 mod error;
 mod header;
+pub mod signature;
+#[cfg(feature = "verify")]
+pub mod verify;
 
 pub use error::{BodyError, EncodeError, Field, ModelError, ShapeError};
 pub use header::Header;
+pub use signature::{SIGNATURE_BLOCK_LEN, SignatureBlock};
 
 use crate::crc32::Crc32;
 use crate::emg::{FeatureParams, MAX_CHANNELS};
@@ -61,8 +75,11 @@ use crate::network::{
 
 /// First four bytes of every model file.
 pub const MAGIC: [u8; 4] = *b"MYOG";
-/// The format version this code writes (and reads, beside [`FORMAT_VERSION_V1`]).
-pub const FORMAT_VERSION: u16 = 2;
+/// The format version this code writes (and reads, beside [`FORMAT_VERSION_V1`] and
+/// [`FORMAT_VERSION_V2`] with the `read-v1` feature).
+pub const FORMAT_VERSION: u16 = 3;
+/// The previous format version: the current one without the signature block.
+pub const FORMAT_VERSION_V2: u16 = 2;
 /// The previous format version, read as [`Wiring::Full`] networks.
 pub const FORMAT_VERSION_V1: u16 = 1;
 /// Bytes before the body.
@@ -95,8 +112,8 @@ pub const MAX_BODY_OVERHEAD: usize = 256;
 /// Longest body a decoder accepts; a header announcing more is refused before the body
 /// is read (so a device receiving a file piecewise can refuse it from its header).
 pub const MAX_BODY_BYTES: usize = MAX_BODY_OVERHEAD + MAX_WEIGHT_BYTES;
-/// Upper bound of a valid model file's length (12 336 bytes).
-pub const MAX_MODEL_BYTES: usize = HEADER_LEN + MAX_BODY_BYTES + CRC_LEN;
+/// Upper bound of a valid model file's length (12 416 bytes).
+pub const MAX_MODEL_BYTES: usize = HEADER_LEN + MAX_BODY_BYTES + CRC_LEN + SIGNATURE_BLOCK_LEN;
 
 /// Which EMG clock the model was trained against (docs/method.md §6.2).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]

@@ -1,14 +1,16 @@
 //! Helpers shared by the `model_*` tests.
 #![allow(dead_code)] // each test file uses a different subset
 
-use myogrip_shared::model::{CRC, FORMAT_VERSION, MAGIC, MAX_MODEL_BYTES, Model};
+use myogrip_shared::model::{
+    CRC, FORMAT_VERSION, MAGIC, MAX_MODEL_BYTES, Model, SIGNATURE_BLOCK_LEN, SignatureBlock,
+};
 use myogrip_shared::network::{QuantWeights, Topology, quantize_layer};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, Normal};
 
 /// A complete file around `body`: the documented header (magic, version, flags 0, body
-/// length) and a correct CRC. Lets tests reach the body parser and the validation with
+/// length), a correct CRC and an unsigned signature block. Lets tests reach the body parser and the validation with
 /// bodies the encoder would never write.
 pub fn frame(body: &[u8]) -> Vec<u8> {
     let mut file = Vec::with_capacity(body.len() + 16);
@@ -19,20 +21,21 @@ pub fn frame(body: &[u8]) -> Vec<u8> {
     file.extend_from_slice(body);
     let crc = CRC.checksum(&file);
     file.extend_from_slice(&crc.to_le_bytes());
+    file.extend_from_slice(&SignatureBlock::UNSIGNED.to_bytes());
     file
 }
 
-/// Recomputes the CRC of a file in place (after a deliberate edit).
+/// Recomputes the CRC of a current-version file in place (after a deliberate edit).
 pub fn fix_crc(file: &mut [u8]) {
-    let n = file.len() - 4;
+    let n = file.len() - 4 - SIGNATURE_BLOCK_LEN;
     let crc = CRC.checksum(&file[..n]);
-    file[n..].copy_from_slice(&crc.to_le_bytes());
+    file[n..n + 4].copy_from_slice(&crc.to_le_bytes());
 }
 
 /// postcard body of `model` without any validation.
 pub fn raw_body(model: &Model<'_>) -> Vec<u8> {
     // postcard is built without alloc here: size it, then write into a Vec.
-    let mut body = vec![0u8; model.encoded_len().unwrap() - 16];
+    let mut body = vec![0u8; model.encoded_len().unwrap() - 16 - SIGNATURE_BLOCK_LEN];
     let n = postcard::to_slice(model, &mut body).unwrap().len();
     assert_eq!(n, body.len());
     body
