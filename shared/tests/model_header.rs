@@ -333,7 +333,10 @@ fn version_2_files_read_and_upgrade_on_encode() {
     let (header, model) = Model::decode_with_header(&TINY_FILE_V2).unwrap();
     assert_eq!((header.version, header.body_len), (2, 204));
     assert_eq!(model, tiny_model());
-    assert_eq!(myogrip_shared::model::SignatureBlock::of(&TINY_FILE_V2), None);
+    assert_eq!(
+        myogrip_shared::model::SignatureBlock::of(&TINY_FILE_V2),
+        None
+    );
     let mut buf = [0u8; 512];
     let n = model.encode(&mut buf).unwrap();
     assert_eq!(&buf[..n], &TINY_FILE[..]);

@@ -71,7 +71,11 @@ fn what_the_host_signs_the_device_verifies_and_any_changed_byte_it_refuses() {
         bad[at] ^= 0x10;
         if SignatureBlock::of(&bad).is_none() {
             // The header no longer announces this file: no block to check.
-            assert_eq!(device(&bad, &trusted), Err(SignatureError::Unsigned), "{at}");
+            assert_eq!(
+                device(&bad, &trusted),
+                Err(SignatureError::Unsigned),
+                "{at}"
+            );
             continue;
         }
         let expected = if (key_id_at..key_id_at + 8).contains(&at) {
@@ -79,7 +83,10 @@ fn what_the_host_signs_the_device_verifies_and_any_changed_byte_it_refuses() {
         } else {
             SignatureError::BadSignature
         };
-        assert!(!reference(&bad, &key), "the reference accepts a change at {at}");
+        assert!(
+            !reference(&bad, &key),
+            "the reference accepts a change at {at}"
+        );
         assert_eq!(device(&bad, &trusted), Err(expected), "byte {at}");
     }
 }

@@ -132,7 +132,8 @@ impl Verification {
                     return self.outcome();
                 };
                 let end = (self.hashed + HASH_BYTES_PER_STEP).min(message.len());
-                self.sha.update(message.get(self.hashed..end).unwrap_or_default());
+                self.sha
+                    .update(message.get(self.hashed..end).unwrap_or_default());
                 self.hashed = end;
                 if end == message.len() {
                     let wide: [u8; 64] = self.sha.finalize_reset().into();
