@@ -11,6 +11,7 @@ const BOARDS: &[(&str, &str)] = &[("board-qemu", "qemu.x"), ("board-stm32", "stm
 
 fn main() {
     println!("cargo:rerun-if-changed=build.rs");
+    clinic_key();
     let enabled: Vec<&(&str, &str)> = BOARDS
         .iter()
         .filter(|(feature, _)| std::env::var_os(feature_env(feature)).is_some())
@@ -80,6 +81,90 @@ fn default_model() {
     };
     println!("cargo:rerun-if-changed={}", path.display());
     println!("cargo:rustc-env=MYOGRIP_MODEL={}", path.display());
+}
+
+/// The public key models must be signed with, from the SPKI PEM file `MYOGRIP_CLINIC_KEY`
+/// names (absolute, or relative to firmware/), else the checked-in test key
+/// `firmware/keys/test-clinic.pub`: written as `clinic_key.rs` (`CLINIC_KEY`, the 32 key
+/// bytes) for `controller::signing`. Every build, host ones included (the host tests and
+/// hil-sim run the same check). A file that is not an Ed25519 public key, or a key that no
+/// signature should verify under, fails the build.
+fn clinic_key() {
+    println!("cargo:rerun-if-env-changed=MYOGRIP_CLINIC_KEY");
+    let manifest = PathBuf::from(std::env::var_os("CARGO_MANIFEST_DIR").expect("cargo sets it"));
+    let workspace = manifest.join("..");
+    let path = match std::env::var_os("MYOGRIP_CLINIC_KEY") {
+        Some(path) => workspace.join(path),
+        None => workspace.join("keys/test-clinic.pub"),
+    };
+    println!("cargo:rerun-if-changed={}", path.display());
+    let text = std::fs::read_to_string(&path)
+        .unwrap_or_else(|e| panic!("MYOGRIP_CLINIC_KEY: reading {}: {e}", path.display()));
+    let key = spki_ed25519(&text).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    if myogrip_shared::model::verify::TrustedKey::new(&key).is_none() {
+        panic!(
+            "{}: not a usable Ed25519 public key (no curve point, or of small order)",
+            path.display()
+        );
+    }
+    let out = PathBuf::from(std::env::var_os("OUT_DIR").expect("cargo sets OUT_DIR"));
+    let code = format!(
+        "/// The clinic's Ed25519 public key, from `{}` (firmware/core/build.rs).\n\
+         pub const CLINIC_KEY: [u8; 32] = {key:?};\n",
+        path.display()
+    );
+    std::fs::write(out.join("clinic_key.rs"), code).expect("writing clinic_key.rs");
+}
+
+/// The 32 key bytes of an Ed25519 `PUBLIC KEY` PEM (RFC 8410: the DER is a fixed 12-byte
+/// prefix, then the key).
+fn spki_ed25519(pem: &str) -> Result<[u8; 32], String> {
+    const PREFIX: [u8; 12] = [
+        0x30, 0x2a, 0x30, 0x05, 0x06, 0x03, 0x2b, 0x65, 0x70, 0x03, 0x21, 0x00,
+    ];
+    let body: String = pem
+        .lines()
+        .map(str::trim)
+        .skip_while(|l| *l != "-----BEGIN PUBLIC KEY-----")
+        .skip(1)
+        .take_while(|l| *l != "-----END PUBLIC KEY-----")
+        .collect();
+    if body.is_empty() {
+        return Err("no `-----BEGIN PUBLIC KEY-----` block (an SPKI PEM public key)".into());
+    }
+    let der = base64(&body)?;
+    match der.strip_prefix(&PREFIX[..]) {
+        Some(key) if key.len() == 32 => Ok(key.try_into().expect("32 bytes")),
+        _ => Err("not an Ed25519 public key (RFC 8410 SubjectPublicKeyInfo)".into()),
+    }
+}
+
+/// Standard base64 with `=` padding.
+fn base64(text: &str) -> Result<Vec<u8>, String> {
+    let value = |c: u8| -> Result<u32, String> {
+        Ok(match c {
+            b'A'..=b'Z' => c - b'A',
+            b'a'..=b'z' => c - b'a' + 26,
+            b'0'..=b'9' => c - b'0' + 52,
+            b'+' => 62,
+            b'/' => 63,
+            _ => return Err(format!("not base64: {:?}", c as char)),
+        }
+        .into())
+    };
+    let data = text.trim_end_matches('=').as_bytes();
+    let mut out = Vec::new();
+    for chunk in data.chunks(4) {
+        let mut acc = 0u32;
+        for &c in chunk {
+            acc = (acc << 6) | value(c)?;
+        }
+        let bits = 6 * chunk.len();
+        acc <<= 24 - bits;
+        let bytes = acc.to_be_bytes();
+        out.extend_from_slice(&bytes[1..1 + bits / 8]);
+    }
+    Ok(out)
 }
 
 /// `board-qemu` → `CARGO_FEATURE_BOARD_QEMU`.

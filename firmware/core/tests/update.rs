@@ -3,10 +3,10 @@
 mod support;
 
 use myogrip_firmware::controller::{Incompatibility, MAX_ACTIVE_IMAGE_BYTES, SlotStatus};
-use myogrip_shared::model::ModelError;
+use myogrip_shared::model::{ModelError, SIGNATURE_BLOCK_LEN};
 use myogrip_shared::protocol::{
-    AbortReason, AckStatus, Message, ModelSlot, NodeState, TransferAbort, TransferBegin,
-    TransferData, TransferEnd, image_crc32,
+    AbortReason, AckStatus, DETAIL_NONE, Message, ModelSlot, NodeState, TransferAbort,
+    TransferBegin, TransferData, TransferEnd, image_crc32,
 };
 use myogrip_shared::units::MilliHertz;
 use support::*;
@@ -271,8 +271,26 @@ fn refused_images_name_their_reason_and_the_old_model_keeps_running() {
     let good = make_model(9, |_| {});
     // A model whose own file CRC is wrong (the transfer CRC is that of the bad file).
     let mut bad_crc = good.clone();
-    let last = bad_crc.len() - 1;
+    let last = bad_crc.len() - SIGNATURE_BLOCK_LEN - 1;
     bad_crc[last] ^= 1;
+    // The signature refusals: none, another clinic's, a forged one, a byte changed after
+    // signing (with the CRC made good again), a model older than the running one.
+    let unsigned_model = unsigned(&make_model(14, |_| {}));
+    let mut other_clinic = make_model(15, |_| {});
+    sign_with(&mut other_clinic, &other_key(), u64::MAX);
+    let mut forged = make_model(16, |_| {});
+    let n = forged.len();
+    forged[n - 1] ^= 0x01;
+    let mut changed = make_model(17, |_| {});
+    let weight = changed.len() - SIGNATURE_BLOCK_LEN - 4 - 10;
+    changed[weight] ^= 0x01;
+    fix_crc(&mut changed);
+    let mut replayed = make_model(18, |_| {});
+    sign_with(
+        &mut replayed,
+        &myogrip_keys::test_key(),
+        model_counter(&old),
+    );
     let mut bad_magic = good.clone();
     bad_magic[0] = b'X';
     let cases: Vec<(&str, Vec<u8>, AbortReason, u8)> = vec![
@@ -315,6 +333,42 @@ fn refused_images_name_their_reason_and_the_old_model_keeps_running() {
             bad_magic,
             AbortReason::ModelInvalid,
             ModelError::BadMagic { found: [0; 4] }.code(),
+        ),
+        (
+            "unsigned",
+            unsigned_model,
+            AbortReason::Unsigned,
+            DETAIL_NONE,
+        ),
+        (
+            "format version 2 (no signature)",
+            version_2(&make_model(19, |_| {})),
+            AbortReason::Unsigned,
+            2,
+        ),
+        (
+            "another clinic's key",
+            other_clinic,
+            AbortReason::WrongKey,
+            DETAIL_NONE,
+        ),
+        (
+            "forged signature",
+            forged,
+            AbortReason::BadSignature,
+            DETAIL_NONE,
+        ),
+        (
+            "a byte changed after signing",
+            changed,
+            AbortReason::BadSignature,
+            DETAIL_NONE,
+        ),
+        (
+            "the running model's counter again",
+            replayed,
+            AbortReason::Rollback,
+            DETAIL_NONE,
         ),
     ];
     for (name, image, reason, detail) in cases {

@@ -7,7 +7,7 @@ use myogrip_firmware::controller::sim::flasher::{Flasher, Outcome, Seg};
 use myogrip_firmware::controller::sim::{SimBus, SimFlash, SimWatchdog};
 use myogrip_firmware::controller::{Controller, ModelFlash};
 use myogrip_shared::protocol::{ModelSlot, image_crc32};
-use support::{config, make_model, vector_model};
+use support::{config, make_model, model_counter, resigned, sign_with, vector_model};
 
 type Dev<F> = Controller<SimBus, F, SimWatchdog>;
 /// The STM32F446 board's slot windows.
@@ -56,7 +56,11 @@ fn boot<F: Reboot>(flash: F) -> Dev<F> {
 /// A device running `old` from slot A and an older model in B (so B must be erased).
 fn device<F: Reboot>(old: &[u8]) -> Dev<F> {
     let mut dev = boot(F::fresh());
-    assert_eq!(dev.provision(&make_model(61, |_| {})), Ok(ModelSlot::A));
+    // Below every counter the tests' models get.
+    let mut older = make_model(61, |_| {});
+    sign_with(&mut older, &myogrip_keys::test_key(), 2);
+    assert!(model_counter(&older) < model_counter(old));
+    assert_eq!(dev.provision(&older), Ok(ModelSlot::A));
     assert_eq!(dev.provision(old), Ok(ModelSlot::B));
     dev
 }
@@ -79,7 +83,7 @@ fn transfer_ops<F: Reboot>(old: &[u8], new: &[u8]) -> u32 {
 /// A power cut at every byte of every flash operation of a transfer: after the reboot
 /// the old or the new model runs, never none, and no word was programmed twice.
 fn power_cut_at_every_byte<F: Reboot>(name: &str) {
-    let old = vector_model();
+    let old = resigned(&vector_model());
     let new = make_model(62, |_| {});
     let ops = transfer_ops::<F>(&old, &new);
     let (mut runs, mut saw_new) = (0u32, 0u32);
@@ -127,7 +131,7 @@ fn a_power_cut_at_every_byte_keeps_a_valid_model_on_the_stm32_geometry() {
 /// reboot) or it completes and the new model is what boots — never a Complete that a
 /// reboot does not see.
 fn silently_failed_writes<F: Reboot>(name: &str) {
-    let old = vector_model();
+    let old = resigned(&vector_model());
     let new = make_model(63, |_| {});
     let ops = transfer_ops::<F>(&old, &new);
     let mut refused = 0;
@@ -160,7 +164,7 @@ fn a_write_that_reads_back_differently_is_never_acted_on() {
 
 #[test]
 fn bit_rot_in_the_newest_slot_falls_back_to_the_other_at_boot() {
-    let old = vector_model();
+    let old = resigned(&vector_model());
     let newest = make_model(64, |_| {});
     let mut dev = boot(TestFlash::new());
     assert_eq!(dev.provision(&old), Ok(ModelSlot::A));
@@ -181,7 +185,7 @@ fn bit_rot_in_the_newest_slot_falls_back_to_the_other_at_boot() {
 
 #[test]
 fn a_flash_that_refuses_writes_aborts_the_transfer_and_the_old_model_runs_on() {
-    let old = vector_model();
+    let old = resigned(&vector_model());
     let new = make_model(65, |_| {});
     let mut dev = device::<TestFlash>(&old);
     dev.flash_mut().fail_writes(true);

@@ -16,7 +16,7 @@ use myogrip_shared::protocol::{
     PROTOCOL_VERSION, RawFrame, SendOutcome, Sender, Touch, TouchMask, decode, encode_raw,
     image_crc32,
 };
-use support::{config, make_model, noise, sample_time_us};
+use support::{config, make_model, noise, sample_time_us, sign_with};
 
 /// Two 16 KiB slot windows, byte writes, one erase unit per window (each erases its own
 /// 128 KiB sector on the board: boards/stm32/flash.rs).
@@ -59,8 +59,12 @@ fn update(timing: FlashTiming, new: &[u8]) -> Measured {
         config(),
         0,
     );
-    assert_eq!(dev.provision(&make_model(31, |_| {})), Ok(ModelSlot::A));
-    assert_eq!(dev.provision(&make_model(32, |_| {})), Ok(ModelSlot::B));
+    // Counters below every model the tests make (the update's is above them).
+    for (seed, counter, slot) in [(31, 2, ModelSlot::A), (32, 3, ModelSlot::B)] {
+        let mut model = make_model(seed, |_| {});
+        sign_with(&mut model, &myogrip_keys::test_key(), counter);
+        assert_eq!(dev.provision(&model), Ok(slot));
+    }
     dev.flash_mut().take_stall();
     let erases_before = dev.flash().erases();
 
@@ -259,8 +263,12 @@ fn a_repeated_begin_erases_once() {
         config(),
         0,
     );
-    assert_eq!(dev.provision(&make_model(31, |_| {})), Ok(ModelSlot::A));
-    assert_eq!(dev.provision(&make_model(32, |_| {})), Ok(ModelSlot::B));
+    // Counters below every model the tests make (the update's is above them).
+    for (seed, counter, slot) in [(31, 2, ModelSlot::A), (32, 3, ModelSlot::B)] {
+        let mut model = make_model(seed, |_| {});
+        sign_with(&mut model, &myogrip_keys::test_key(), counter);
+        assert_eq!(dev.provision(&model), Ok(slot));
+    }
     let before = dev.flash().erases();
     let begin = encode_raw(&Message::TransferBegin(
         myogrip_shared::protocol::TransferBegin {

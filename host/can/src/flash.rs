@@ -5,8 +5,8 @@ use std::time::{Duration, Instant};
 
 use anyhow::bail;
 use myogrip_shared::protocol::{
-    self, AbortReason, FaultReason, Incompatibility, Message, ModelSlot, SendOutcome, SendProgress,
-    Sender, TransferAbort,
+    self, AbortReason, DETAIL_NONE, FaultReason, Incompatibility, Message, ModelSlot, SendOutcome,
+    SendProgress, Sender, TransferAbort,
 };
 
 use crate::link::{CanLink, LinkError};
@@ -155,6 +155,23 @@ pub fn describe_abort(a: &TransferAbort) -> String {
         AbortReason::Busy => "Busy: the controller cannot take a model now".to_owned(),
         AbortReason::NotInTransfer => "NotInTransfer: no transfer in progress".to_owned(),
         AbortReason::Cancelled => "Cancelled".to_owned(),
+        AbortReason::Unsigned if a.detail != DETAIL_NONE => format!(
+            "Unsigned: format version {} has no signature (upgrade and sign it)",
+            a.detail
+        ),
+        AbortReason::Unsigned => {
+            "Unsigned: the model is not signed (`myogrip sign --key …`)".to_owned()
+        }
+        AbortReason::WrongKey => {
+            "WrongKey: signed by another key than the one this controller trusts".to_owned()
+        }
+        AbortReason::BadSignature => {
+            "BadSignature: the signature does not verify (forged or changed)".to_owned()
+        }
+        AbortReason::Rollback => format!(
+            "Rollback: its counter is not above the running model's ({}, low 32 bits)",
+            a.value
+        ),
     };
     format!(
         "{text} [reason 0x{:02x}, detail {}]",

@@ -7,7 +7,8 @@
 //! Files:
 //! - `model.myogrip` — a seeded random model (8-30-16, full wiring: the largest network), its
 //!   `iemgmax` calibrated on `emg.csv` so the Eq. 25 scaling is exercised with values other
-//!   than 1; `model-layered.myogrip` — the same with the paper's layered wiring;
+//!   than 1, signed with the test key (firmware/keys) at counter 1; `model-layered.myogrip`
+//!   — the same with the paper's layered wiring;
 //! - `emg.csv` — raw 14-bit samples, one column per channel: rest, grasp (flexor channel 0
 //!   strong), open (extensor channel 1 strong), with DC offset and samples at both rails;
 //! - `features.csv` — every feature frame: index, the 1-based sample it completed on, the
@@ -97,6 +98,9 @@ fn csv_line(out: &mut String, fields: impl IntoIterator<Item = impl std::fmt::Di
     out.push('\n');
 }
 
+/// The anti-rollback counter of the vectors' models.
+const VECTOR_COUNTER: u64 = 1;
+
 /// Generates every vector file from the current code.
 pub fn generate() -> anyhow::Result<Vec<VectorFile>> {
     let emg = synthetic_emg();
@@ -108,12 +112,17 @@ pub fn generate() -> anyhow::Result<Vec<VectorFile>> {
     let features = calibrator
         .finish()
         .map_err(|e| anyhow!("calibration: {e:?}"))?;
-    let model_bytes = model_file::random_model(features, SEED)?;
+    let mut model_bytes = model_file::random_model(features, SEED)?;
     let layered = Topology {
         wiring: Wiring::Layered,
         ..Topology::for_channels(CHANNELS)
     };
-    let layered_bytes = model_file::random_model_of(features, layered, SEED)?;
+    let mut layered_bytes = model_file::random_model_of(features, layered, SEED)?;
+    // Signed with the test key (Ed25519 signatures are deterministic), counter 1: every
+    // device the tests provision with them starts from no model.
+    for bytes in [&mut model_bytes, &mut layered_bytes] {
+        myogrip_keys::sign(bytes, &myogrip_keys::test_key(), VECTOR_COUNTER)?;
+    }
     let (emg_csv, features_csv, ticks_csv, frames_log) = replay(&emg, &model_bytes)?;
     let (_, _, ticks_layered, frames_layered) = replay(&emg, &layered_bytes)?;
     let file = |name, bytes| VectorFile { name, bytes };

@@ -143,8 +143,8 @@ wire_enum! {
         Ready = 1,
         /// Segments before `next_seq` are stored; send from `next_seq` on.
         Progress = 2,
-        /// `End` accepted: the image is stored, its CRC (in `crc32`) verified and the
-        /// model decoder accepted it.
+        /// `End` accepted: the image is stored, its CRC (in `crc32`) and its signature
+        /// verified, and the model decoder accepted it.
         Complete = 3,
     }
 }
@@ -180,6 +180,17 @@ wire_enum! {
         NotInTransfer = 0x0B,
         /// The sender gave up (e.g. the user cancelled).
         Cancelled = 0x0C,
+        /// The model is not signed (a version-3 file without a signer, or an older format
+        /// version, which has no signature; detail: its version).
+        Unsigned = 0x0D,
+        /// The model is signed by another key than the clinic's this firmware trusts.
+        WrongKey = 0x0E,
+        /// The signature, in the trusted key's name, does not verify over the model (a
+        /// forgery or a changed byte).
+        BadSignature = 0x0F,
+        /// The model's counter is not above the running model's (a replayed older model);
+        /// value: the running model's counter (its low 32 bits).
+        Rollback = 0x10,
     }
 }
 

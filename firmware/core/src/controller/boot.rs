@@ -5,6 +5,7 @@
 
 use myogrip_shared::emg::schedule::DEFAULT_CONTROL_PERIOD_US;
 use myogrip_shared::emg::{FeatureExtractor, TickSchedule};
+use myogrip_shared::model::verify::SignatureError;
 use myogrip_shared::model::{Model, ModelError};
 use myogrip_shared::network::{NetState, PackedNet};
 use myogrip_shared::protocol::FaultReason;
@@ -13,7 +14,7 @@ use super::emg_monitor::EmgMonitor;
 use super::slots::{self, SlotHeader};
 use super::{
     Active, ActiveFault, BusHealth, CanBus, Controller, DeviceConfig, FaultSet, Incompatibility,
-    ModelFlash, SlotError, SlotId, Watchdog, compat, safety,
+    ModelFlash, SlotError, SlotId, Watchdog, compat, safety, signing,
 };
 
 /// What boot (or the last reload) found in a slot.
@@ -28,6 +29,10 @@ pub enum SlotStatus {
     ModelInvalid(ModelError),
     /// The model is valid but this device cannot run it.
     Incompatible(Incompatibility),
+    /// The model is not signed by the clinic's key this firmware trusts (a slot that
+    /// something other than a verified transfer wrote, or a firmware built with another
+    /// key).
+    Unverified(SignatureError),
     /// Committed, with a lower sequence than the active slot; not verified.
     Standby { seq: u32 },
     /// Stored, verified and committed by a transfer; runs at the next safe moment (and,
@@ -120,13 +125,16 @@ where
                 self.boot.set(slot, SlotStatus::Standby { seq: header.seq });
                 continue;
             }
-            let status = self.load(slot, &header, now_us);
+            let status = self.load(slot, &header, now_us, true);
             self.boot.set(slot, status);
             if self.active.is_none() && self.no_model.0 == FaultReason::NoModel {
                 // The newest refused slot names the reason.
                 self.no_model = match status {
                     SlotStatus::ModelInvalid(e) => (FaultReason::ModelRejected, e.code()),
                     SlotStatus::Incompatible(i) => (FaultReason::ModelIncompatible, i.code()),
+                    SlotStatus::Unverified(e) => {
+                        (FaultReason::ModelRejected, signing::abort_reason(e).to_u8())
+                    }
                     _ => self.no_model,
                 };
             }
@@ -138,7 +146,18 @@ where
     /// the active model (from rest): a confirmed one as it is, one that never ran on trial
     /// (its trial mark written first, so that a reset reverts it); one tried and never
     /// confirmed not at all.
-    pub(super) fn load(&mut self, slot: SlotId, header: &SlotHeader, now_us: u64) -> SlotStatus {
+    ///
+    /// `verify_signature`: check the signature first, at once (≈ 2 M instructions). Boot
+    /// does; a trial's revert does not, while the hand waits: the slot it goes back to
+    /// holds the model that ran before the trial, verified when it was written and at the
+    /// boot that loaded it.
+    pub(super) fn load(
+        &mut self,
+        slot: SlotId,
+        header: &SlotHeader,
+        now_us: u64,
+        verify_signature: bool,
+    ) -> SlotStatus {
         let Some(geometry) = self.geometry else {
             return SlotStatus::Invalid(SlotError::ReadFailed);
         };
@@ -154,6 +173,12 @@ where
         }
         // read_image succeeded, so the length fits the buffer.
         let len = usize::try_from(header.len).unwrap_or(0);
+        // Checked again at boot (nothing ticks yet): only a signed model runs, whatever
+        // wrote the slot.
+        let image = self.buf.get(..len).unwrap_or_default();
+        if verify_signature && let Err(e) = signing::check(image, self.trusted.as_ref()) {
+            return SlotStatus::Unverified(e);
+        }
         if !marks.tried {
             // Checked before the mark: a model that cannot run is refused, not tried.
             if let Err(status) = self.check_buffer(len) {
@@ -200,11 +225,13 @@ where
         let net = PackedNet::pack(model.topology, model.quant_weights(), &mut self.packed.0)
             .map_err(|e| SlotStatus::ModelInvalid(ModelError::Network(e)))?;
         let period = model.control_period_us;
+        let counter = signing::counter(image);
         self.active = Some(Active {
             slot,
             seq,
             image_crc,
             image_len: u32::try_from(len).unwrap_or(u32::MAX),
+            counter,
             net,
             channels: model.features.used_channels(),
             extractor,

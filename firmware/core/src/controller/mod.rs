@@ -82,6 +82,7 @@ pub mod compat;
 mod faults;
 pub mod ports;
 pub mod safety;
+mod signing;
 #[cfg(any(test, feature = "sim"))]
 pub mod sim;
 pub mod slots;
@@ -106,6 +107,7 @@ use heapless::Deque;
 use myogrip_shared::emg::schedule::DEFAULT_CONTROL_PERIOD_US;
 use myogrip_shared::emg::{FeatureExtractor, TickSchedule};
 use myogrip_shared::joints::JOINT_COUNT;
+use myogrip_shared::model::verify::TrustedKey;
 use myogrip_shared::network::{MAX_HIDDEN, MAX_OUTPUTS, NetState, PACK_LANES, PackedNet};
 use myogrip_shared::protocol::{self, DETAIL_NONE, FaultReason, Message, ModelSlot, NodeState};
 
@@ -143,6 +145,8 @@ struct Active {
     seq: u32,
     image_crc: u32,
     image_len: u32,
+    /// Its anti-rollback counter: the floor an update must exceed.
+    counter: u64,
     /// Shape and shifts of the weights in [`Controller`]'s packed copy.
     net: PackedNet,
     channels: usize,
@@ -206,6 +210,8 @@ pub struct Controller<B: CanBus, F, W> {
     pending: Option<transfer::Pending>,
     /// The active model's trial, while it runs on one.
     trial: Option<trial::Trial>,
+    /// The clinic's key, decoded ([`signing`]); `None` only for a key build.rs refuses.
+    trusted: Option<TrustedKey>,
     flash: F,
     buf: [u8; MAX_ACTIVE_IMAGE_BYTES],
     /// The active model's weights, packed (outside `Active` so that activating packs in
@@ -263,6 +269,7 @@ where
             transfer: transfer::Transfer::IDLE,
             pending: None,
             trial: None,
+            trusted: signing::trusted_key(),
             last_contact_us: now_us,
             touch_counter: None,
             hand_heartbeat_counter: None,
@@ -431,6 +438,12 @@ where
     /// CRC-32C of the active image (the heartbeat's `model_crc32`; 0 without a model).
     pub fn active_model_crc(&self) -> u32 {
         self.active.as_ref().map_or(0, |a| a.image_crc)
+    }
+
+    /// The active model's anti-rollback counter: an update must be above it (0 without a
+    /// model).
+    pub fn active_counter(&self) -> u64 {
+        self.active.as_ref().map_or(0, |a| a.counter)
     }
 
     /// The active slot's sequence number (0 without a model).

@@ -2,6 +2,7 @@
 //! inactive A/B slot, and the verify-and-commit step it shares with
 //! [`Controller::provision`](super::Controller::provision).
 
+use myogrip_shared::model::verify::Verification;
 use myogrip_shared::model::{Header, Model, ModelError};
 use myogrip_shared::protocol::{
     ACK_TIMEOUT_MS, AbortReason, AckStatus, BUSY_ACK_INTERVAL_MS, DETAIL_NONE, FaultReason,
@@ -13,7 +14,7 @@ use myogrip_shared::protocol::{
 use super::slots::{self, BLOCK_BYTES, COMMIT_OFFSET, HEADER_OFFSET, IMAGE_OFFSET, SlotHeader};
 use super::{
     BusHealth, CanBus, Controller, MAX_ACTIVE_IMAGE_BYTES, ModelFlash, SlotId, SlotStatus,
-    Watchdog, compat, safety,
+    Watchdog, compat, safety, signing,
 };
 
 /// Segments the flasher may send per ack: 16 segments are one 96-byte stage, so a window
@@ -42,6 +43,10 @@ pub(super) struct Transfer {
 enum State {
     Idle,
     Receiving(Receiving),
+    /// Every segment is stored and the image read back into the model buffer, its CRC,
+    /// decoder and compatibility checked: its signature is checked a step per poll
+    /// (`transfer_work`), and End gets no answer until `Complete` or the abort.
+    Verifying(Verifying),
     /// The last transfer completed: a repeated End gets the same Complete.
     Completed {
         size: u32,
@@ -78,6 +83,14 @@ struct Receiving {
     resent: u32,
 }
 
+struct Verifying {
+    slot: SlotId,
+    size: u32,
+    crc: u32,
+    segments: u32,
+    check: Verification,
+}
+
 impl Transfer {
     pub(super) const IDLE: Transfer = Transfer {
         state: State::Idle,
@@ -85,8 +98,9 @@ impl Transfer {
         stalled: false,
     };
 
+    /// A transfer is in progress: receiving, or checking what it received.
     pub(super) fn receiving(&self) -> bool {
-        matches!(self.state, State::Receiving(_))
+        matches!(self.state, State::Receiving(_) | State::Verifying(_))
     }
 }
 
@@ -176,11 +190,11 @@ impl Receiving {
         self.gap_acked = false;
         if !self.header_checked && self.written == 0 && self.stage_len >= HEADER_BYTES {
             self.header_checked = true;
-            if let Err(e) = check_header(
+            if let Err(refusal) = check_header(
                 self.stage.get(..HEADER_BYTES).unwrap_or_default(),
                 self.size,
             ) {
-                return DataOutcome::Refuse((AbortReason::ModelInvalid, e.code(), 0));
+                return DataOutcome::Refuse(refusal);
             }
         }
         if self.next_seq == self.window_end {
@@ -221,9 +235,15 @@ impl Receiving {
 const HEADER_BYTES: usize = myogrip_shared::model::HEADER_LEN;
 
 /// The model header of the first 12 bytes, and the length it announces against the
-/// transfer's size.
-fn check_header(head: &[u8], size: u32) -> Result<(), ModelError> {
-    Header::parse(head)?.check_len(usize::try_from(size).unwrap_or(usize::MAX))
+/// transfer's size: an older format version is refused as unsigned at once (it has no
+/// signature), anything else the header says as the decoder would.
+fn check_header(head: &[u8], size: u32) -> Result<(), Refusal> {
+    if let Some(version) = signing::older_version(head) {
+        return Err((AbortReason::Unsigned, version as u8, 0));
+    }
+    Header::parse(head)
+        .and_then(|h| h.check_len(usize::try_from(size).unwrap_or(usize::MAX)))
+        .map_err(|e: ModelError| (AbortReason::ModelInvalid, e.code(), 0))
 }
 
 /// Erases `from..to` one erase unit at a time (each a separate flash operation, as on
@@ -391,6 +411,9 @@ where
     /// [`BUSY_ACK_INTERVAL_MS`]. Returns whether it queued a frame.
     #[inline(never)]
     pub(super) fn transfer_work(&mut self, now_us: u64) -> bool {
+        if matches!(self.transfer.state, State::Verifying(_)) {
+            return self.verify_step(now_us);
+        }
         let State::Receiving(r) = &mut self.transfer.state else {
             return false;
         };
@@ -487,6 +510,8 @@ where
                 };
                 return self.send_ack(ack);
             }
+            // Checking the signature: `Complete` or the abort follows from `transfer_work`.
+            State::Verifying(_) => return,
             State::Receiving(r) => {
                 if r.erasing() {
                     let ack = r.ready();
@@ -511,7 +536,51 @@ where
             }
             _ => return self.not_in_transfer(now_us),
         };
-        match self.verify_and_commit(slot, size, Some(crc), Switch::WhenSafe) {
+        match self.check_image(slot, size, Some(crc)) {
+            Ok(Some(check)) => {
+                self.transfer.state = State::Verifying(Verifying {
+                    slot,
+                    size,
+                    crc,
+                    segments,
+                    check,
+                });
+            }
+            Ok(None) => self.finish_transfer(slot, size, crc, segments, now_us),
+            Err(refusal) => self.refuse(refusal, now_us),
+        }
+    }
+
+    /// One step of the signature check (one poll's work, ≤ 0.1 M instructions: fw bench);
+    /// at its end the commit or the abort. Returns whether it queued a frame.
+    fn verify_step(&mut self, now_us: u64) -> bool {
+        let State::Verifying(v) = &mut self.transfer.state else {
+            return false;
+        };
+        let image = self.buf.get(..v.size as usize).unwrap_or_default();
+        let Some(key) = self.trusted.as_ref() else {
+            let refusal = (AbortReason::WrongKey, DETAIL_NONE, 0);
+            self.refuse(refusal, now_us);
+            return true;
+        };
+        match v.check.step(image, key) {
+            None => false,
+            Some(Err(e)) => {
+                self.refuse((signing::abort_reason(e), DETAIL_NONE, 0), now_us);
+                true
+            }
+            Some(Ok(())) => {
+                let (slot, size, crc, segments) = (v.slot, v.size, v.crc, v.segments);
+                self.finish_transfer(slot, size, crc, segments, now_us);
+                true
+            }
+        }
+    }
+
+    /// A received image that passed every check but the counter: the rollback check, then
+    /// the commit, `Complete` (or the abort).
+    fn finish_transfer(&mut self, slot: SlotId, size: u32, crc: u32, segments: u32, now_us: u64) {
+        match self.commit_image(slot, size, crc, Switch::WhenSafe) {
             Ok(computed) => {
                 self.counters.transfers_completed =
                     self.counters.transfers_completed.saturating_add(1);
@@ -533,7 +602,7 @@ where
     }
 
     pub(super) fn on_transfer_cancel(&mut self) {
-        if matches!(self.transfer.state, State::Receiving(_)) {
+        if self.transfer.receiving() {
             self.counters.transfers_cancelled = self.counters.transfers_cancelled.saturating_add(1);
         }
         self.transfer.state = State::Idle;
@@ -600,23 +669,35 @@ where
             self.flash.write(base + at, bytes).map_err(|_| failed(at))?;
             at += chunk.len() as u32;
         }
-        self.verify_and_commit(slot, size, None, Switch::Confirmed)
+        // At once: nothing ticks while a board installs its model.
+        let check = self.check_image(slot, size, None).map_err(refusal)?;
+        if let (Some(mut check), Some(key)) = (check, self.trusted.as_ref()) {
+            let image = self.buf.get(..image.len()).unwrap_or_default();
+            let outcome = loop {
+                if let Some(outcome) = check.step(image, key) {
+                    break outcome;
+                }
+            };
+            outcome.map_err(|e| refusal((signing::abort_reason(e), DETAIL_NONE, 0)))?;
+        }
+        let computed = image_crc32(self.buf.get(..image.len()).unwrap_or_default());
+        self.commit_image(slot, size, computed, Switch::Confirmed)
             .map_err(refusal)?;
         Ok(slot.wire())
     }
 
-    /// Reads the written image back into the model buffer, checks CRC (against `announced`
-    /// if given), decoder and compatibility, writes header then commit mark, and switches
-    /// to it as `switch` says. A refusal changes nothing that runs: the running model works
-    /// from its packed weights and state, never from the buffer, and activation writes
-    /// those last.
-    fn verify_and_commit(
+    /// Reads the written image back into the model buffer and checks CRC (against
+    /// `announced` if given), an older version (unsigned), decoder and compatibility, then
+    /// starts the signature check (`None`: nothing to check, a development build's
+    /// unsigned model). A refusal changes nothing that runs: the running model works from
+    /// its packed weights and state, never from the buffer, and activation writes those
+    /// last.
+    fn check_image(
         &mut self,
         slot: SlotId,
         size: u32,
         announced: Option<u32>,
-        switch: Switch,
-    ) -> Result<u32, Refusal> {
+    ) -> Result<Option<Verification>, Refusal> {
         let failed = |at: u32| (AbortReason::FlashWriteFailed, DETAIL_NONE, at);
         let geometry = self.geometry.ok_or(failed(0))?;
         let base = geometry.base(slot);
@@ -631,9 +712,41 @@ where
         if announced.is_some_and(|crc| crc != computed) {
             return Err((AbortReason::CrcMismatch, DETAIL_NONE, computed));
         }
+        if let Some(version) = signing::older_version(image) {
+            return Err((AbortReason::Unsigned, version as u8, 0));
+        }
         let model = Model::decode(image).map_err(|e| (AbortReason::ModelInvalid, e.code(), 0))?;
         compat::check(&model, &self.config)
             .map_err(|i| (AbortReason::Incompatible, i.code(), 0))?;
+        signing::start(image, self.trusted.as_ref())
+            .map_err(|e| (signing::abort_reason(e), DETAIL_NONE, 0))
+    }
+
+    /// The running model's counter: an update must be above it (0 without a model).
+    fn rollback_floor(&self) -> u64 {
+        self.active.as_ref().map_or(0, |a| a.counter)
+    }
+
+    /// Commits the checked and verified image in the buffer: the rollback check, then the
+    /// slot header, then the commit mark, and the switch as `switch` says. The floor is the
+    /// running model's counter, so it rises only once the new slot runs: a power cut at
+    /// any write leaves the old slot, which the floor never refuses.
+    fn commit_image(
+        &mut self,
+        slot: SlotId,
+        size: u32,
+        computed: u32,
+        switch: Switch,
+    ) -> Result<u32, Refusal> {
+        let failed = |at: u32| (AbortReason::FlashWriteFailed, DETAIL_NONE, at);
+        let geometry = self.geometry.ok_or(failed(0))?;
+        let base = geometry.base(slot);
+        let len = usize::try_from(size).map_err(|_| failed(IMAGE_OFFSET))?;
+        let floor = self.rollback_floor();
+        let counter = signing::counter(self.buf.get(..len).unwrap_or_default());
+        if counter <= floor && !(cfg!(feature = "allow-unsigned") && counter == 0) {
+            return Err((AbortReason::Rollback, DETAIL_NONE, floor as u32));
+        }
         let seq = self.max_seq.wrapping_add(1);
         let header = SlotHeader {
             seq,

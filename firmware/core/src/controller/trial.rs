@@ -97,7 +97,7 @@ where
         let other = a.slot.other();
         let status = match self.geometry {
             Some(g) => match slots::read_header(&mut self.flash, &g, other) {
-                Ok(h) => self.load(other, &h, now_us),
+                Ok(h) => self.load(other, &h, now_us, false),
                 Err(e) => SlotStatus::Invalid(e),
             },
             None => SlotStatus::Invalid(slots::SlotError::ReadFailed),

@@ -160,6 +160,71 @@ pub fn make_model(seed: u64, edit: impl FnOnce(&mut Model<'_>)) -> Vec<u8> {
     let mut out = vec![0u8; 16384];
     let n = model.encode(&mut out).expect("a valid model");
     out.truncate(n);
+    sign(&mut out);
+    out
+}
+
+/// Counters of the models the tests make: each later model's above every earlier one's,
+/// as a clinic's signing tool gives them.
+static NEXT_COUNTER: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(1000);
+
+/// Signs `file` with the test key (the one the firmware is built with) and the next
+/// counter; returns the counter.
+pub fn sign(file: &mut [u8]) -> u64 {
+    let counter = NEXT_COUNTER.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+    sign_with(file, &myogrip_keys::test_key(), counter);
+    counter
+}
+
+/// Signs `file` with `key` and `counter`.
+pub fn sign_with(file: &mut [u8], key: &ed25519_dalek::SigningKey, counter: u64) {
+    myogrip_keys::sign(file, key, counter).expect("a valid model signs");
+}
+
+/// `file` signed again with the next counter: above every model made before.
+pub fn resigned(file: &[u8]) -> Vec<u8> {
+    let mut out = file.to_vec();
+    sign(&mut out);
+    out
+}
+
+/// The second test clinic's key (firmware/keys/other-clinic.key): a valid signer this
+/// firmware does not trust.
+pub fn other_key() -> ed25519_dalek::SigningKey {
+    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../keys/other-clinic.key");
+    myogrip_keys::read_signing_key(&path).expect("firmware/keys/other-clinic.key")
+}
+
+/// The anti-rollback counter of a signed file.
+pub fn model_counter(file: &[u8]) -> u64 {
+    myogrip_shared::model::SignatureBlock::of(file)
+        .expect("a version-3 file")
+        .counter
+}
+
+/// Recomputes the model CRC of a version-3 file after an edit (the signature then no
+/// longer verifies).
+pub fn fix_crc(file: &mut [u8]) {
+    let n = file.len() - myogrip_shared::model::SIGNATURE_BLOCK_LEN - 4;
+    let crc = myogrip_shared::model::CRC.checksum(&file[..n]);
+    file[n..n + 4].copy_from_slice(&crc.to_le_bytes());
+}
+
+/// The same model as a format-version-2 file: no signature block.
+pub fn version_2(file: &[u8]) -> Vec<u8> {
+    let n = file.len() - myogrip_shared::model::SIGNATURE_BLOCK_LEN - 4;
+    let mut out = file[..n].to_vec();
+    out[4..6].copy_from_slice(&2u16.to_le_bytes());
+    let crc = myogrip_shared::model::CRC.checksum(&out);
+    out.extend_from_slice(&crc.to_le_bytes());
+    out
+}
+
+/// `file` unsigned: its signature block cleared.
+pub fn unsigned(file: &[u8]) -> Vec<u8> {
+    let mut out = file.to_vec();
+    let n = out.len();
+    out[n - myogrip_shared::model::SIGNATURE_BLOCK_LEN..].fill(0);
     out
 }
 

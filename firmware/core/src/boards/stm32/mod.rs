@@ -85,3 +85,10 @@ impl Board {
         })
     }
 }
+
+// A product image runs only signed models: the development feature that accepts unsigned
+// ones cannot be built into a release for the real board.
+#[cfg(all(feature = "allow-unsigned", not(debug_assertions)))]
+compile_error!(
+    "`allow-unsigned` is a development feature: an STM32 release build refuses it (a product image runs only signed models)"
+);

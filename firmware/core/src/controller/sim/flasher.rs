@@ -16,6 +16,9 @@ use crate::controller::{Controller, MAX_ACTIVE_IMAGE_BYTES, ModelFlash, Watchdog
 const COUNTED_SEGMENTS: usize = MAX_ACTIVE_IMAGE_BYTES.div_ceil(SEGMENT_BYTES);
 /// Sender rounds before the flasher gives up: far more than any test's faults need.
 const MAX_ROUNDS: usize = 100_000;
+/// Polls of the controller, 1 ms apart, that the flasher waits for an answer before its
+/// ack timeout: more than the signature check takes (fw bench: ≈ 40 steps).
+const WAIT_POLLS: usize = 96;
 
 /// What the flasher does with one data segment.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -166,7 +169,13 @@ impl<'a> Flasher<'a> {
         sender: &mut Sender,
     ) -> usize {
         let mut replies = 0;
-        for _ in 0..4 {
+        // A few polls; then, while nothing answers, more of them (a real flasher waits
+        // its ack timeout, and the controller polls all along: its signature check after
+        // End takes some tens of polls).
+        for round in 0..4 + WAIT_POLLS {
+            if round >= 4 && replies > 0 {
+                break;
+            }
             *now += 1_000;
             dev.poll(*now);
             while let Some(frame) = dev.bus_mut().pop_sent() {
