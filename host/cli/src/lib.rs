@@ -1,5 +1,5 @@
 //! The `myogrip` command line: one module per subcommand, each parsing its flags and calling
-//! the libraries below it (`myogrip-train`, `myogrip-world`, `myogrip-can`). Nothing else
+//! the libraries below it (`myogrip-train`, `myogrip-world`, `myogrip-can`, `myogrip-keys`). Nothing else
 //! depends on this crate; the only logic here that is not argument handling is
 //! [`vectors`], the test-vector writer, which only `myogrip vectors` uses.
 #![forbid(unsafe_code)]
@@ -11,6 +11,7 @@ pub mod bench;
 pub mod eval;
 pub mod features;
 pub mod flash;
+pub mod keys;
 pub mod model;
 pub mod reproduce;
 pub mod train;
@@ -45,6 +46,11 @@ enum Command {
     /// Benchmarks (physics cost of the pickup episode).
     #[command(subcommand)]
     Bench(bench::BenchCommand),
+    /// The clinic's signing keys.
+    #[command(subcommand)]
+    Keys(keys::KeysCommand),
+    /// Sign a model file with the clinic's key (in place), with an anti-rollback counter.
+    Sign(keys::SignArgs),
     /// Send a model file to the controller over CAN (SocketCAN: vcan0, can0).
     Flash(flash::FlashArgs),
     /// Regenerate the paper's results (Table 3 with Fig. 4).
@@ -62,6 +68,8 @@ pub fn main() -> ExitCode {
         Command::Bench(cmd) => bench::run_bench(&cmd),
         Command::Train(args) => train::run(&args),
         Command::Eval(args) => eval::run(&args),
+        Command::Keys(cmd) => keys::run(&cmd),
+        Command::Sign(args) => keys::sign(&args),
         Command::Flash(args) => flash::run(&args),
         Command::Reproduce(cmd) => reproduce::run(&cmd),
     };

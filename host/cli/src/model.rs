@@ -62,6 +62,10 @@ pub struct InspectArgs {
     /// Print JSON instead of text.
     #[arg(long)]
     pub json: bool,
+    /// Check the signature against this public key (SPKI PEM); exits non-zero when it
+    /// does not verify (unsigned, another signer, or a bad signature).
+    #[arg(long, value_name = "PUB")]
+    pub verify_key: Option<PathBuf>,
 }
 
 pub fn run(cmd: &ModelCommand) -> anyhow::Result<()> {
@@ -177,13 +181,72 @@ fn inspect(args: &InspectArgs) -> anyhow::Result<()> {
     let path = args.file.display();
     let bytes = fs::read(&args.file).with_context(|| format!("{path}"))?;
     let (header, model) = Model::decode_with_header(&bytes).map_err(|e| anyhow!("{path}: {e}"))?;
+    let key = args
+        .verify_key
+        .as_deref()
+        .map(myogrip_keys::read_public_key)
+        .transpose()?;
+    let signature = Signature::of(&bytes, key.as_ref());
     let report = Report::new(&bytes, header, &model);
     if args.json {
-        println!("{}", serde_json::to_string_pretty(&report.json(&model))?);
+        let mut json = report.json(&model);
+        json["signature"] = signature.json();
+        println!("{}", serde_json::to_string_pretty(&json)?);
     } else {
         report.print(&model);
+        signature.print();
+    }
+    if key.is_some() && signature.verified != Some(true) {
+        bail!("{path}: the signature does not verify with the given key");
     }
     Ok(())
+}
+
+/// The signature block as `inspect` shows it.
+struct Signature {
+    /// `None` for a format version without a signature block.
+    block: Option<myogrip_shared::model::SignatureBlock>,
+    /// Against the `--verify-key` (`None` without one).
+    verified: Option<bool>,
+}
+
+impl Signature {
+    fn of(bytes: &[u8], key: Option<&ed25519_dalek::VerifyingKey>) -> Signature {
+        let block = myogrip_shared::model::SignatureBlock::of(bytes);
+        let verified = key.map(|k| myogrip_keys::check(bytes, k).is_some_and(|c| c.verified));
+        Signature { block, verified }
+    }
+
+    fn key_id(&self) -> Option<String> {
+        self.block
+            .filter(|b| !b.is_unsigned())
+            .map(|b| crate::keys::hex(&b.key_id))
+    }
+
+    fn print(&self) {
+        let signer = match (self.block, self.key_id()) {
+            (None, _) => "none (a format version without signatures)".to_owned(),
+            (Some(_), None) => "unsigned".to_owned(),
+            (Some(_), Some(id)) => format!("key id {id}"),
+        };
+        println!("signature       {signer}");
+        if let Some(b) = self.block {
+            println!("counter         {}", b.counter);
+        }
+        match self.verified {
+            Some(true) => println!("verified        yes"),
+            Some(false) => println!("verified        NO"),
+            None => println!("verified        (no --verify-key)"),
+        }
+    }
+
+    fn json(&self) -> serde_json::Value {
+        serde_json::json!({
+            "key_id": self.key_id(),
+            "counter": self.block.map(|b| b.counter),
+            "verified": self.verified,
+        })
+    }
 }
 
 /// Statistics of one layer's quantised weights.
@@ -233,9 +296,9 @@ struct Report {
 
 impl Report {
     fn new(bytes: &[u8], header: Header, model: &Model<'_>) -> Report {
-        // Decoding succeeded, so the file ends with its 4 CRC bytes.
+        // Decoding succeeded, so the CRC is where the header says.
         let mut crc = [0u8; CRC_LEN];
-        crc.copy_from_slice(&bytes[bytes.len() - CRC_LEN..]);
+        crc.copy_from_slice(&bytes[header.crc_end() - CRC_LEN..header.crc_end()]);
         let q = model.quant_weights();
         let (hidden, output) = q.bytes.split_at(2 * model.topology.hidden_weight_count());
         Report {

@@ -91,6 +91,10 @@ pub struct TrainArgs {
     /// No progress bar (one line per generation instead).
     #[arg(long)]
     pub quiet: bool,
+    /// Sign the trained model with this private key (PKCS#8 PEM), counter the time in
+    /// seconds (as `myogrip sign`); read before training starts, so a bad key fails at once.
+    #[arg(long, value_name = "KEY")]
+    pub sign_key: Option<PathBuf>,
 }
 
 #[derive(Clone, Copy, Debug, ValueEnum)]
@@ -208,6 +212,11 @@ pub(crate) fn stop_on_ctrl_c() -> anyhow::Result<Arc<AtomicBool>> {
 }
 
 pub fn run(args: &TrainArgs) -> anyhow::Result<()> {
+    let sign_key = args
+        .sign_key
+        .as_deref()
+        .map(myogrip_keys::read_signing_key)
+        .transpose()?;
     let stop = stop_on_ctrl_c()?;
     let mut progress = Bar::new(args.quiet);
     let (dir, ending) = if let Some(dir) = &args.resume {
@@ -250,6 +259,16 @@ pub fn run(args: &TrainArgs) -> anyhow::Result<()> {
                 SUMMARY_FILE,
                 dir.display()
             );
+            if let Some(key) = &sign_key {
+                let path = dir.join(MODEL_FILE);
+                let block = myogrip_keys::sign_in_place(&path, key, myogrip_keys::counter_now())?;
+                eprintln!(
+                    "signed {}: key id {}, counter {}",
+                    path.display(),
+                    crate::keys::hex(&block.key_id),
+                    block.counter
+                );
+            }
             Ok(())
         }
         Ending::Interrupted => {

@@ -91,7 +91,8 @@ fn inspect_reports_the_fields_and_weight_statistics() {
     let text = String::from_utf8(out.stdout).unwrap();
     for needle in [
         format!("size            {size} bytes"),
-        "format version  2".to_string(),
+        "format version  3".to_string(),
+        "signature       unsigned".to_string(),
         "8 inputs (3 EMG + 5 touch), 30 hidden, 16 outputs, full wiring".to_string(),
         "parameters      1666".to_string(),
         "rate 2667.683 Hz, TEMG 5, 3 channels, high-pass 50 Hz, emgmax 8192".to_string(),
@@ -210,17 +211,21 @@ fn inspect_rejects_truncated_and_corrupted_files() {
     }
 
     // Corruptions: every header and CRC byte with every bit flip, a stride through the
-    // body with one bit flip each.
+    // body with one bit flip each (the signature block after the CRC is the signature
+    // check's: keys_cli.rs).
+    let crc_at = n - 4 - 80;
     let mut cases: Vec<(usize, u8)> = Vec::new();
-    for pos in (0..12).chain(n - 4..n) {
+    for pos in (0..12).chain(crc_at..crc_at + 4) {
         cases.extend((0..8).map(|bit| (pos, 1u8 << bit)));
     }
-    cases.extend((12..n - 4).step_by(23).map(|pos| (pos, 1u8 << (pos % 8))));
+    cases.extend((12..crc_at).step_by(23).map(|pos| (pos, 1u8 << (pos % 8))));
     for (pos, mask) in cases {
         let mut bytes = original.clone();
         bytes[pos] ^= mask;
         let expected = match pos {
             0..4 => "not a model file",
+            // Version 3 read as 2 or 1: no signature block, so 80 bytes too many.
+            4 if matches!(bytes[4], 1 | 2) => "trailing bytes",
             4..6 => "unsupported format version",
             6..8 => "unsupported header flags",
             // A changed body length shows as a length error of some kind.
