@@ -30,6 +30,7 @@ fn main() {
     default_model();
     if feature == "board-qemu" {
         emg_vector(&out);
+        test_models(&out);
     }
 }
 
@@ -66,6 +67,67 @@ fn emg_vector(out: &Path) {
          pub const EMG_ROWS: usize = {rows};\n"
     );
     std::fs::write(out.join("emg_vector.rs"), shape).expect("writing emg_vector.rs");
+}
+
+/// Seeds of the on-target transfer tests' models (firmware/images/tests/transfer.rs).
+const TEST_MODEL_SEEDS: u64 = 11;
+/// The seed whose model is trained in the paper's time base (no device runs it).
+const PAPER_SEED: u64 = 6;
+/// Each test model's place in `test_models.bin`.
+const TEST_MODEL_SLOT: usize = 4096;
+
+/// The QEMU board's test models, signed with the test key (firmware/keys), which no
+/// image can do for itself: `test_models.bin`, seeds 1..=11 in slots of
+/// [`TEST_MODEL_SLOT`] bytes, and `test_models.rs` with their lengths. Each is the default
+/// topology with SplitMix64 weights in ±2048 at shift 12 and counter 100 + seed (above
+/// the vectors' model, which the tests run first).
+fn test_models(out: &Path) {
+    use myogrip_shared::model::{MAX_MODEL_BYTES, Model, TimeBase};
+    use myogrip_shared::network::{QuantWeights, Topology};
+    let key = myogrip_keys::test_key();
+    let mut bin = Vec::new();
+    let mut lens = Vec::new();
+    for seed in 1..=TEST_MODEL_SEEDS {
+        let mut state = seed;
+        let weights: Vec<u8> = (0..Topology::DEFAULT.param_count())
+            .flat_map(|_| ((splitmix(&mut state) >> 52) as i16 - 2048).to_le_bytes())
+            .collect();
+        let quant = QuantWeights {
+            hidden_shift: 12,
+            output_shift: 12,
+            bytes: &weights,
+        };
+        let mut model = Model::with_defaults(3, quant);
+        if seed == PAPER_SEED {
+            model.time_base = TimeBase::Paper;
+        }
+        let mut file = vec![0u8; MAX_MODEL_BYTES];
+        let n = model.encode(&mut file).expect("a valid test model");
+        file.truncate(n);
+        myogrip_keys::sign(&mut file, &key, 100 + seed).expect("signing a test model");
+        assert!(n <= TEST_MODEL_SLOT);
+        lens.push(n);
+        file.resize(TEST_MODEL_SLOT, 0);
+        bin.extend_from_slice(&file);
+    }
+    std::fs::write(out.join("test_models.bin"), &bin).expect("writing test_models.bin");
+    let code = format!(
+        "/// Lengths of the test models in `test_models.bin` (build.rs, `test_models`).\n\
+         pub const TEST_MODEL_LENS: [usize; {}] = {lens:?};\n\
+         /// Bytes per test model in `test_models.bin`.\n\
+         pub const TEST_MODEL_SLOT: usize = {TEST_MODEL_SLOT};\n",
+        lens.len()
+    );
+    std::fs::write(out.join("test_models.rs"), code).expect("writing test_models.rs");
+}
+
+/// SplitMix64, as the tests' model builders use it.
+fn splitmix(state: &mut u64) -> u64 {
+    *state = state.wrapping_add(0x9E37_79B9_7F4A_7C15);
+    let mut z = *state;
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    z ^ (z >> 31)
 }
 
 /// The model file an image embeds as its default (`boards::stm32::model`, by

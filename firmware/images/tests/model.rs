@@ -7,7 +7,8 @@
 // The board: its panic handler, HardFault handler and defmt logger.
 use myogrip_firmware as _;
 use myogrip_shared::model::{
-    BodyError, CRC, CRC_LEN, HEADER_LEN, Model, ModelError, ShapeError, TimeBase,
+    BodyError, CRC, CRC_LEN, HEADER_LEN, Model, ModelError, SIGNATURE_BLOCK_LEN, ShapeError,
+    TimeBase,
 };
 use myogrip_shared::network::Topology;
 
@@ -30,7 +31,11 @@ mod tests {
         defmt::assert_eq!(model.weights.len(), 2 * Topology::DEFAULT.param_count());
         let mut buf = [0u8; BUF];
         let n = encode(&model, &mut buf);
-        defmt::assert_eq!(&buf[..n], MODEL);
+        // The same bytes up to the signature block (the encoder writes it unsigned).
+        defmt::assert_eq!(n, MODEL.len());
+        let signed = n - SIGNATURE_BLOCK_LEN;
+        defmt::assert_eq!(&buf[..signed], &MODEL[..signed]);
+        defmt::assert!(buf[signed..n].iter().all(|&b| b == 0));
     }
 
     #[test]
@@ -52,7 +57,8 @@ mod tests {
     #[test]
     fn every_bit_flip_is_refused() {
         let (mut buf, n) = copy();
-        for i in 0..n {
+        // The signature block is the signature check's (the decoder reads past it).
+        for i in 0..n - SIGNATURE_BLOCK_LEN {
             let bit = 1u8 << (i % 8);
             buf[i] ^= bit;
             let result = Model::decode(&buf[..n]).map(|_| ());
@@ -89,21 +95,25 @@ mod tests {
     #[test]
     fn header_fields_are_checked() {
         let (mut buf, n) = copy();
-        buf[4] = 3; // version 3: newer than this reader
+        buf[4] = 4; // version 4: newer than this reader
         fix_crc(&mut buf[..n]);
         defmt::assert_eq!(
             Model::decode(&buf[..n]).err(),
-            Some(ModelError::UnsupportedVersion { found: 3 })
+            Some(ModelError::UnsupportedVersion { found: 4 })
         );
-        // The firmware reads version 2 only (shared's `read-v1` is off: the flash budget); the
-        // host re-encodes a version-1 file when it flashes it.
-        let (mut buf, n) = copy();
-        buf[4] = 1;
-        fix_crc(&mut buf[..n]);
-        defmt::assert_eq!(
-            Model::decode(&buf[..n]).err(),
-            Some(ModelError::UnsupportedVersion { found: 1 })
-        );
+        // The firmware reads version 3 only (shared's `read-v1` is off: the flash budget;
+        // older files have no signature, so it refuses them anyway).
+        for old in [1, 2] {
+            let (mut buf, n) = copy();
+            buf[4] = old;
+            fix_crc(&mut buf[..n]);
+            defmt::assert_eq!(
+                Model::decode(&buf[..n]).err(),
+                Some(ModelError::UnsupportedVersion {
+                    found: u16::from(old)
+                })
+            );
+        }
         let (mut buf, n) = copy();
         buf[6] = 1; // a reserved flag
         fix_crc(&mut buf[..n]);
@@ -220,11 +230,12 @@ fn copy() -> ([u8; BUF], usize) {
     (buf, n)
 }
 
-/// Rewrites the trailing CRC of `file` so that only the edited content can be refused.
+/// Rewrites the CRC of `file` (before its signature block) so that only the edited
+/// content can be refused.
 fn fix_crc(file: &mut [u8]) {
-    let covered = file.len().saturating_sub(CRC_LEN);
+    let covered = file.len().saturating_sub(CRC_LEN + SIGNATURE_BLOCK_LEN);
     let crc = CRC.checksum(&file[..covered]).to_le_bytes();
-    file[covered..].copy_from_slice(&crc);
+    file[covered..covered + CRC_LEN].copy_from_slice(&crc);
 }
 
 /// Encodes `model` into `buf`; returns the length.

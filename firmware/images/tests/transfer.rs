@@ -6,12 +6,11 @@
 #![no_std]
 #![no_main]
 
-use myogrip_firmware::boards::qemu::{QemuController, QemuFlash, boot};
+use myogrip_firmware::boards::qemu::{QemuController, QemuFlash, boot, test_model};
 use myogrip_firmware::controller::safety::OPEN_POSTURE_CDEG;
 use myogrip_firmware::controller::sim::flasher::{Flasher, Outcome as Transfer, Seg};
 use myogrip_firmware::controller::{Incompatibility, SlotStatus};
-use myogrip_shared::model::{Model, ModelError, TimeBase};
-use myogrip_shared::network::{QuantWeights, Topology};
+use myogrip_shared::model::{Model, ModelError, SIGNATURE_BLOCK_LEN, TimeBase};
 use myogrip_shared::protocol::{
     AbortReason, FaultReason, HandHeartbeat, JointAngles, Message, ModelSlot, NodeState,
     PROTOCOL_VERSION, Touch, TouchMask, decode, image_crc32,
@@ -58,7 +57,7 @@ mod tests {
 
     #[test]
     fn a_transfer_switches_at_a_safe_moment_on_trial_and_stays_once_confirmed() {
-        let new = make_model(1, |_| {});
+        let new = signed_model(1);
         let (mut dev, outcome) = transfer(new.as_slice(), |_, _| Seg::Send);
         defmt::assert_eq!(outcome, Transfer::Complete { crc: new.crc() });
         // Stored; the old model runs until the hand has been quiet.
@@ -80,7 +79,7 @@ mod tests {
 
     #[test]
     fn lost_segments_are_resent() {
-        let new = make_model(2, |_| {});
+        let new = signed_model(2);
         let (dev, outcome) = transfer(new.as_slice(), |seq, attempt| {
             if (seq % 7 == 3 || seq % 16 == 15) && attempt == 0 {
                 Seg::Drop
@@ -95,7 +94,7 @@ mod tests {
 
     #[test]
     fn duplicated_segments_are_ignored() {
-        let new = make_model(3, |_| {});
+        let new = signed_model(3);
         let (dev, outcome) = transfer(new.as_slice(), |seq, _| {
             if seq % 5 == 0 {
                 Seg::Duplicate
@@ -111,7 +110,7 @@ mod tests {
 
     #[test]
     fn reordered_segments_are_recovered() {
-        let new = make_model(4, |_| {});
+        let new = signed_model(4);
         let (dev, outcome) = transfer(new.as_slice(), |seq, attempt| {
             if seq % 9 == 2 && attempt == 0 {
                 Seg::Swap
@@ -126,7 +125,7 @@ mod tests {
 
     #[test]
     fn a_corrupt_segment_aborts_and_the_old_model_runs_on() {
-        let new = make_model(5, |_| {});
+        let new = signed_model(5);
         let (dev, outcome) = transfer(new.as_slice(), |seq, _| {
             if seq == 40 { Seg::Corrupt } else { Seg::Send }
         });
@@ -147,7 +146,7 @@ mod tests {
 
     #[test]
     fn a_paper_time_base_model_is_refused() {
-        let paper = make_model(6, |m| m.time_base = TimeBase::Paper);
+        let paper = signed_model(6);
         defmt::assert_eq!(
             defmt::unwrap!(Model::decode(paper.as_slice())).time_base,
             TimeBase::Paper
@@ -162,8 +161,8 @@ mod tests {
     #[test]
     fn a_corrupt_model_file_is_refused() {
         // The transfer is intact (its CRC-32C is the corrupt file's); the file's own CRC is not.
-        let mut bad = make_model(7, |_| {});
-        bad.bytes[bad.len - 1] ^= 1;
+        let mut bad = signed_model(7);
+        bad.bytes[bad.len - SIGNATURE_BLOCK_LEN - 1] ^= 1;
         let code = ModelError::CrcMismatch {
             stored: 0,
             computed: 0,
@@ -171,7 +170,7 @@ mod tests {
         .code();
         expect_refused(bad.as_slice(), AbortReason::ModelInvalid, code);
         // A wrong magic is refused from the first window, before End.
-        let mut magic = make_model(8, |_| {});
+        let mut magic = signed_model(8);
         magic.bytes[0] = b'X';
         let code = ModelError::BadMagic { found: [0; 4] }.code();
         expect_refused(magic.as_slice(), AbortReason::ModelInvalid, code)
@@ -179,7 +178,7 @@ mod tests {
 
     #[test]
     fn a_flasher_abort_keeps_the_old_model() {
-        let new = make_model(9, |_| {});
+        let new = signed_model(9);
         let mut dev = device();
         let mut now = 0;
         let mut flasher = Flasher::new(new.as_slice());
@@ -198,7 +197,7 @@ mod tests {
 
     #[test]
     fn power_cut_at_every_flash_operation_keeps_a_valid_model() {
-        let new = make_model(10, |_| {});
+        let new = signed_model(10);
         let ops = {
             let mut dev = device();
             let before = dev.flash().ops();
@@ -251,7 +250,7 @@ mod tests {
 
     #[test]
     fn power_cut_during_the_transfer_keeps_the_old_model() {
-        let new = make_model(11, |_| {});
+        let new = signed_model(11);
         let frames = {
             let mut dev = device();
             let mut flasher = Flasher::new(new.as_slice());
@@ -303,29 +302,16 @@ impl Image {
     }
 }
 
-/// A valid default-topology model with seeded weights (SplitMix64), edited by `edit`.
-fn make_model(seed: u64, edit: impl FnOnce(&mut Model<'_>)) -> Image {
-    let topology = Topology::DEFAULT;
-    let mut weights = [0u8; 2 * 1666];
-    defmt::assert_eq!(weights.len(), 2 * topology.param_count());
-    let mut state = seed;
-    for pair in weights.chunks_exact_mut(2) {
-        // Weights in ±2048 at shift 12: ±0.5.
-        let w = (splitmix(&mut state) >> 52) as i16 - 2048;
-        pair.copy_from_slice(&w.to_le_bytes());
-    }
-    let quant = QuantWeights {
-        hidden_shift: 12,
-        output_shift: 12,
-        bytes: &weights,
-    };
-    let mut model = Model::with_defaults(3, quant);
-    edit(&mut model);
+/// The signed test model of `seed` (built and signed by firmware/core/build.rs: the
+/// default topology, SplitMix64 weights; seed 6 in the paper's time base), in a buffer
+/// that a test may edit.
+fn signed_model(seed: usize) -> Image {
+    let file = defmt::unwrap!(test_model(seed));
     let mut image = Image {
         bytes: [0; IMAGE],
-        len: 0,
+        len: file.len(),
     };
-    image.len = defmt::unwrap!(model.encode(&mut image.bytes));
+    image.bytes[..file.len()].copy_from_slice(file);
     image
 }
 

@@ -51,6 +51,23 @@ pub static EMG_VECTOR: EmgVector<{ EMG_ROWS * EMG_COLUMNS * 2 }> = EmgVector {
     counts: *include_bytes!(concat!(env!("OUT_DIR"), "/emg.i16")),
 };
 
+// TEST_MODEL_LENS, TEST_MODEL_SLOT (build.rs, `test_models`).
+include!(concat!(env!("OUT_DIR"), "/test_models.rs"));
+
+/// The on-target tests' models, signed with the test key at build time (an image cannot
+/// sign): test input, in `.test_data` like the EMG.
+#[unsafe(link_section = ".test_data")]
+static TEST_MODELS: [u8; TEST_MODEL_SLOT * TEST_MODEL_LENS.len()] =
+    *include_bytes!(concat!(env!("OUT_DIR"), "/test_models.bin"));
+
+/// The signed test model of `seed` (1..=11; seed 6 is in the paper's time base), with
+/// counter 100 + seed.
+pub fn test_model(seed: usize) -> Option<&'static [u8]> {
+    let len = *TEST_MODEL_LENS.get(seed.checked_sub(1)?)?;
+    let at = (seed - 1) * TEST_MODEL_SLOT;
+    TEST_MODELS.get(at..at + len)
+}
+
 /// An EMG recording in the image: ADC counts as `i16` LE, `columns` per row (sample).
 pub struct EmgVector<const BYTES: usize> {
     pub columns: usize,
