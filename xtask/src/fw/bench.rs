@@ -1,6 +1,7 @@
 //! `cargo xtask fw bench`: executed instructions of the controller on Cortex-M4F, counted
 //! by QEMU, and the firmware's flash and RAM, as one JSON line on stdout:
-//! `{"sample_instructions":…,"tick_instructions":…,"flash_bytes":…,"ram_bytes":…}`.
+//! `{"sample_instructions":…,"tick_instructions":…,"flash_bytes":…,"qemu_flash_bytes":…,`
+//! `"ram_bytes":…,"verify_instructions":…,"verify_step_instructions":…}`.
 //!
 //! - Instructions: `qemu_bench` calls `Controller::on_sample` between two marker functions
 //!   (`myogrip_bench_start` / `_end`); QEMU runs it with one instruction per translation
@@ -11,9 +12,13 @@
 //!   window), `tick_instructions` the worst sample with a tick (its features, the network
 //!   step, targets, clamp and rate limit, frame packing and queueing).
 //! - `flash_bytes`: the product image's (the STM32F446 board's `stm32`, size-optimised
-//!   release) allocated sections outside RAM, plus `.data`'s initial values. The QEMU
-//!   image's, which also holds the simulated ports and the semihosting log, is printed to
-//!   stderr beside it (less the board's test input, `.test_data`, the EMG vector).
+//!   release) allocated sections outside RAM, plus `.data`'s initial values.
+//!   `qemu_flash_bytes`: the QEMU image's, which also holds the simulated ports and the
+//!   semihosting log (less the board's test input, `.test_data`: the EMG vector and the
+//!   test models).
+//! - `verify_instructions`: the signature check of the vectors' model in one call;
+//!   `verify_step_instructions`: the longest of its steps, one of which a poll runs while
+//!   a transfer's model is checked (the tick waits at most that long).
 //! - `ram_bytes`: its statics + the controller (held by `main`; less the simulated NOR
 //!   flash inside it, which is flash on a real board) + the deepest stack the measured
 //!   calls and polls used.
@@ -44,16 +49,26 @@ const PARTS: &[(u8, &str)] = &[
     (5, "Eq. 19 targets + 4 joint-target frames"),
 ];
 const EMPTY: u8 = 6;
+/// One step of the signature check, and the whole check.
+const VERIFY_STEP: u8 = 9;
+const VERIFY: u8 = 10;
 
 /// The firmware's budgets, one per JSON field: the tick must fit 4000 instructions (the
 /// 10 ms control period's share of the MCU the product reserves for the controller), a
-/// sample without a tick 150, the image 64 KiB of flash and the controller 16 KiB of RAM
-/// (the product's part budget; firmware/README.md).
-pub const BUDGETS: [(&str, u64); 4] = [
+/// sample without a tick 150, the product image 80 KiB of flash with the signature check
+/// (the QEMU image, with the simulated ports and the semihosting log, 96 KiB) and the
+/// controller 16 KiB of RAM (the product's part budget; firmware/README.md); a model's
+/// signature check 10 M instructions in all (≈ 55 ms at 180 MHz, once per model), and one
+/// of its steps, which one poll runs, 150 000 (≈ 0.8 ms at 180 MHz: less than the 1.6 ms
+/// of flash programming a poll may already take, so the tick stays as late as it was).
+pub const BUDGETS: [(&str, u64); 7] = [
     ("sample_instructions", 150),
     ("tick_instructions", 4000),
-    ("flash_bytes", 65536),
+    ("flash_bytes", 81920),
+    ("qemu_flash_bytes", 98304),
     ("ram_bytes", 16384),
+    ("verify_instructions", 10_000_000),
+    ("verify_step_instructions", 150_000),
 ];
 
 /// One bench run's numbers, in [`BUDGETS`]' order.
@@ -62,16 +77,22 @@ pub struct Measured {
     pub sample_instructions: u64,
     pub tick_instructions: u64,
     pub flash_bytes: u64,
+    pub qemu_flash_bytes: u64,
     pub ram_bytes: u64,
+    pub verify_instructions: u64,
+    pub verify_step_instructions: u64,
 }
 
 impl Measured {
-    fn fields(&self) -> [(&'static str, u64); 4] {
+    fn fields(&self) -> [(&'static str, u64); 7] {
         [
             ("sample_instructions", self.sample_instructions),
             ("tick_instructions", self.tick_instructions),
             ("flash_bytes", self.flash_bytes),
+            ("qemu_flash_bytes", self.qemu_flash_bytes),
             ("ram_bytes", self.ram_bytes),
+            ("verify_instructions", self.verify_instructions),
+            ("verify_step_instructions", self.verify_step_instructions),
         ]
     }
 
@@ -150,7 +171,10 @@ pub fn run(args: &[String]) -> Result<()> {
     if run.code != Some(0) {
         bail!("qemu_bench failed (exit {:?}):\n{log}", run.code);
     }
-    let counts = count_between(&std::fs::read_to_string(&trace)?, start, end)?;
+    // Streamed: the signature check alone is millions of trace lines.
+    let file =
+        std::fs::File::open(&trace).with_context(|| format!("opening {}", trace.display()))?;
+    let counts = count_between(std::io::BufReader::new(file), start, end)?;
     std::fs::remove_file(&trace).ok();
     let kinds = parse_kinds(&log)?;
     if kinds.len() != counts.len() {
@@ -179,6 +203,8 @@ pub fn run(args: &[String]) -> Result<()> {
         (SAMPLE, "sample"),
         (WINDOW, "sample + window"),
         (TICK, "sample + tick"),
+        (VERIFY_STEP, "signature check, one step (one poll)"),
+        (VERIFY, "signature check, whole"),
     ]
     .iter()
     .copied()
@@ -196,16 +222,30 @@ pub fn run(args: &[String]) -> Result<()> {
         .max()
         .context("no sample measured")?;
     let tick = stats(TICK).context("no tick measured")?.1;
+    let verify = stats(VERIFY).context("no signature check measured")?.1;
+    let (_, verify_step, _) = stats(VERIFY_STEP).context("no signature check step measured")?;
+    let steps = by_kind.get(&VERIFY_STEP).map_or(0, Vec::len);
+    let steps_total: u64 = by_kind
+        .get(&VERIFY_STEP)
+        .map_or(0, |v| v.iter().map(|c| c.saturating_sub(overhead)).sum());
+    eprintln!(
+        "fw bench: signature check: {verify} instructions in one call, {steps_total} in {steps} \
+         steps of at most {verify_step} (one per poll: {:.2} ms at 180 MHz, one instruction a \
+         cycle)",
+        verify_step as f64 / 180_000.0
+    );
 
     let sizes = parse_sizes(&log)?;
     let image = size::firmware_memory(&dir.join("qemu"))?;
     let product = size::firmware_memory(&build(board("stm32")?, true)?.join("stm32"))?;
     let controller = sizes.controller.saturating_sub(sizes.simulated_flash);
-    let ram = image.ram_static + controller + sizes.stack_peak;
+    // A poll that runs a signature check step: the deepest of both (counted in full).
+    let stack = sizes.stack_peak + sizes.verify_stack_peak;
+    let ram = image.ram_static + controller + stack;
     eprintln!(
         "fw bench: flash {} B (the STM32F446 image; the QEMU image {} B without {} B of test \
          EMG); RAM {} B = statics {} + controller {} (without its {} B simulated NOR) + stack \
-         peak {}",
+         peak {} + {} of a signature check step",
         product.flash,
         image.flash,
         image.test_data,
@@ -213,7 +253,8 @@ pub fn run(args: &[String]) -> Result<()> {
         image.ram_static,
         controller,
         sizes.simulated_flash,
-        sizes.stack_peak
+        sizes.stack_peak,
+        sizes.verify_stack_peak
     );
     let budget_text: Vec<String> = budgets.iter().map(|(n, b)| format!("{n} <= {b}")).collect();
     eprintln!(
@@ -224,7 +265,10 @@ pub fn run(args: &[String]) -> Result<()> {
         sample_instructions: sample,
         tick_instructions: tick,
         flash_bytes: product.flash,
+        qemu_flash_bytes: image.flash,
         ram_bytes: ram,
+        verify_instructions: verify,
+        verify_step_instructions: verify_step,
     };
     let line = measured.json();
     println!("{line}");
@@ -237,10 +281,11 @@ pub fn run(args: &[String]) -> Result<()> {
 /// Instructions between each execution of `start` and the next of `end` in a
 /// `-d exec` trace (one instruction per line with `-singlestep`): lines look like
 /// `Trace 0: 0x7f… [00800408/00000400/00000110/ff000201] symbol`, the pc second.
-pub fn count_between(trace: &str, start: u64, end: u64) -> Result<Vec<u64>> {
+pub fn count_between(trace: impl std::io::BufRead, start: u64, end: u64) -> Result<Vec<u64>> {
     let mut counts = Vec::new();
     let mut current: Option<u64> = None;
     for line in trace.lines() {
+        let line = line.context("reading the trace")?;
         let Some(fields) = line.split_once('[').map(|(_, rest)| rest) else {
             continue;
         };
@@ -277,6 +322,8 @@ struct Sizes {
     controller: u64,
     simulated_flash: u64,
     stack_peak: u64,
+    /// The signature check's steps: a poll runs one on top of its own stack.
+    verify_stack_peak: u64,
 }
 
 fn parse_sizes(log: &str) -> Result<Sizes> {
@@ -300,6 +347,7 @@ fn parse_sizes(log: &str) -> Result<Sizes> {
         controller: words.first().context("controller_bytes")?.parse()?,
         simulated_flash: get("flash_model_bytes")?,
         stack_peak: get("stack_peak")?,
+        verify_stack_peak: get("verify_stack_peak")?,
     })
 }
 
@@ -319,17 +367,25 @@ Trace 0: 0x1 [00800408/00000104/00000110/ff000201] main
 Trace 0: 0x1 [00800408/00000200/00000110/ff000201] myogrip_bench_start
 Trace 0: 0x1 [00800408/00000300/00000110/ff000201] myogrip_bench_end
 ";
-        assert_eq!(count_between(trace, 0x200, 0x300).unwrap(), vec![2, 0]);
+        assert_eq!(
+            count_between(trace.as_bytes(), 0x200, 0x300).unwrap(),
+            vec![2, 0]
+        );
     }
 
     #[test]
     fn reads_the_reports() {
-        let log = " bench kinds [0, 1, 2, 6]\n bench controller_bytes 100 flash_model_bytes 40 stack_peak 8\n";
+        let log = " bench kinds [0, 1, 2, 6]\n bench controller_bytes 100 flash_model_bytes 40 stack_peak 8 verify_stack_peak 16\n";
         assert_eq!(parse_kinds(log).unwrap(), vec![0, 1, 2, 6]);
         let s = parse_sizes(log).unwrap();
         assert_eq!(
-            (s.controller, s.simulated_flash, s.stack_peak),
-            (100, 40, 8)
+            (
+                s.controller,
+                s.simulated_flash,
+                s.stack_peak,
+                s.verify_stack_peak
+            ),
+            (100, 40, 8, 16)
         );
     }
 
@@ -339,7 +395,10 @@ Trace 0: 0x1 [00800408/00000300/00000110/ff000201] myogrip_bench_end
             sample_instructions: 120,
             tick_instructions: 3500,
             flash_bytes: 60000,
+            qemu_flash_bytes: 90000,
             ram_bytes: 12000,
+            verify_instructions: 3_000_000,
+            verify_step_instructions: 90_000,
         }
     }
 
@@ -396,7 +455,7 @@ Trace 0: 0x1 [00800408/00000300/00000110/ff000201] myogrip_bench_end
     fn the_json_line_keeps_its_field_order() {
         assert_eq!(
             measured().json(),
-            "{\"sample_instructions\":120,\"tick_instructions\":3500,\"flash_bytes\":60000,\"ram_bytes\":12000}"
+            "{\"sample_instructions\":120,\"tick_instructions\":3500,\"flash_bytes\":60000,\"qemu_flash_bytes\":90000,\"ram_bytes\":12000,\"verify_instructions\":3000000,\"verify_step_instructions\":90000}"
         );
     }
 }

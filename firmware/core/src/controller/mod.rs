@@ -99,6 +99,7 @@ pub use boot::{BootReport, SlotStatus};
 pub use compat::{DeviceConfig, Incompatibility, RATE_TOLERANCE_PPM};
 pub use faults::{ActiveFault, BusErrorCounts, Counters, FaultSet, RejectCounts};
 pub use ports::{BusHealth, CanBus, Clock, EmgAdc, ModelFlash, Watchdog};
+pub use signing::CLINIC_KEY;
 pub use slots::{Geometry, SlotError, SlotId};
 pub use transfer::TRANSFER_WINDOW;
 
@@ -205,14 +206,16 @@ pub struct Controller<B: CanBus, F, W> {
     max_seq: u32,
     /// The fault frame sent while there is no model: reason and detail.
     no_model: (FaultReason, u8),
-    transfer: transfer::Transfer,
     /// A stored update waiting for a safe moment.
     pending: Option<transfer::Pending>,
     /// The active model's trial, while it runs on one.
     trial: Option<trial::Trial>,
+    flash: F,
+    /// After what the sample path reads: with a model's signature check in it, it is
+    /// large.
+    transfer: transfer::Transfer,
     /// The clinic's key, decoded ([`signing`]); `None` only for a key build.rs refuses.
     trusted: Option<TrustedKey>,
-    flash: F,
     buf: [u8; MAX_ACTIVE_IMAGE_BYTES],
     /// The active model's weights, packed (outside `Active` so that activating packs in
     /// place instead of moving 5.3 KiB through the stack).

@@ -8,7 +8,8 @@
 //! then the parts alone: 3 `FeatureExtractor::push` (7 when it completes a window),
 //! 4 `PackedNet::step_with` the controller's `DspLayer` kernel (its network step), 8 the same
 //! for the layered wiring (`model-layered.myogrip`), 5 Eq. 19 targets and packing the four
-//! joint-target frames. The
+//! joint-target frames, 9 one step of the signature check of the vectors' model (what a
+//! poll runs during a transfer's check), 10 the whole check in one call. The
 //! host subtracts the markers' own cost, measured by kind 6 (an empty measurement).
 #![no_std]
 #![no_main]
@@ -17,11 +18,13 @@ use heapless::Vec;
 use myogrip_firmware::boards::qemu::adc::VectorAdc;
 use myogrip_firmware::boards::qemu::hand::ScriptedHand;
 use myogrip_firmware::boards::qemu::{self, QemuController, QemuFlash, boot, sample_time_us};
+use myogrip_firmware::controller::CLINIC_KEY;
 use myogrip_firmware::controller::ports::EmgAdc;
 use myogrip_firmware::kernels::DspLayer;
 use myogrip_shared::emg::FeatureExtractor;
 use myogrip_shared::joints::JOINT_COUNT;
 use myogrip_shared::model::Model;
+use myogrip_shared::model::verify::{TrustedKey, Verification};
 use myogrip_shared::network::{NetState, PACK_LANES, PackedNet, Topology, targets_centideg};
 use myogrip_shared::protocol::{JointAngles, Message, RawFrame, encode_raw};
 
@@ -60,7 +63,7 @@ fn measured<T>(f: impl FnOnce() -> T) -> T {
 
 #[cortex_m_rt::entry]
 fn main() -> ! {
-    let mut kinds: Vec<u8, 512> = Vec::new();
+    let mut kinds: Vec<u8, 640> = Vec::new();
     let mut dev: QemuController = boot(QemuFlash::new(), 0);
     if dev.provision(MODEL).is_err() {
         defmt::error!("the vectors' model was refused");
@@ -163,12 +166,36 @@ fn main() -> ! {
         kinds.push(6).ok();
     }
     core::hint::black_box(&frames);
+    // The signature check of the vectors' model: each step as a transfer runs it (one per
+    // poll), then the whole check in one call.
+    let Some(key) = TrustedKey::new(&CLINIC_KEY) else {
+        qemu::exit(1)
+    };
+    let painted = qemu::stack::paint();
+    let Ok(mut check) = Verification::start(MODEL, &key) else {
+        defmt::error!("the vectors' model is not signed with the build's key");
+        qemu::exit(1)
+    };
+    loop {
+        let outcome = measured(|| check.step(MODEL, &key));
+        kinds.push(9).ok();
+        match outcome {
+            None => {}
+            Some(Ok(())) => break,
+            Some(Err(_)) => qemu::exit(1),
+        }
+    }
+    // What a poll's step needs beyond the poll itself (in `transfer_work`).
+    let verify_stack_peak = painted.peak();
+    let verified = measured(|| Verification::run(MODEL, &key).is_ok());
+    kinds.push(if verified { 10 } else { 255 }).ok();
     defmt::println!("bench kinds {=[u8]}", &kinds[..]);
     defmt::println!(
-        "bench controller_bytes {=usize} flash_model_bytes {=usize} stack_peak {=usize}",
+        "bench controller_bytes {=usize} flash_model_bytes {=usize} stack_peak {=usize} verify_stack_peak {=usize}",
         core::mem::size_of::<QemuController>(),
         core::mem::size_of::<QemuFlash>(),
-        stack_peak
+        stack_peak,
+        verify_stack_peak
     );
     qemu::exit(i32::from(!ok))
 }
