@@ -23,7 +23,9 @@ fn recording() -> EmgRecording {
 fn model(rec: &EmgRecording, seed: u64) -> Vec<u8> {
     let base = myogrip_world::emg_data::source::base_params(rec);
     let params = calibrate(rec, &base, Dataset::One, CalibrationStatistic::Max).unwrap();
-    myogrip_world::model_file::random_model(params, seed).unwrap()
+    let mut file = myogrip_world::model_file::random_model(params, seed).unwrap();
+    myogrip_keys::sign(&mut file, &myogrip_keys::test_key(), 1).unwrap();
+    file
 }
 
 /// The trainer's episode of `image` on the held-out stream.

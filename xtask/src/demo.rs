@@ -97,7 +97,10 @@ pub fn run() -> Result<()> {
     sh::run(
         myogrip()
             .args(["train", "--participant", "A", "--preset", "quick", "--out"])
-            .arg(&run),
+            .arg(&run)
+            // The firmware core of the VM trusts the test key (firmware/keys).
+            .arg("--sign-key")
+            .arg(root.join("firmware/keys/test-clinic.key")),
     )?;
     summary.train = Some(read_json(&run.join("summary.json"))?);
     summary.stages.push(("training", t.elapsed().as_secs_f64()));

@@ -49,6 +49,10 @@ fn main() -> ExitCode {
         }),
         ("bad_models_are_refused_with_their_reason", rejections),
         (
+            "untrusted_models_are_refused_while_the_hand_keeps_grasping",
+            untrusted_models,
+        ),
+        (
             "an_update_during_a_grasp_waits_until_the_hand_has_let_go",
             update_during_grasp,
         ),
@@ -398,8 +402,9 @@ fn pickup(ctx: &Ctx, object: &str) -> Result<()> {
     Ok(())
 }
 
-/// A model file edited as `edit` says, re-encoded.
-fn edited(image: &[u8], edit: impl FnOnce(&mut Model<'_>)) -> Result<Vec<u8>> {
+/// A model file edited as `edit` says, re-encoded and signed with the test key (the one
+/// the firmware core is built with) at `counter`.
+fn edited(image: &[u8], counter: u64, edit: impl FnOnce(&mut Model<'_>)) -> Result<Vec<u8>> {
     let mut model = Model::decode(image).map_err(|e| anyhow::anyhow!("{e}"))?;
     edit(&mut model);
     let mut out = vec![0u8; image.len() + 64];
@@ -407,7 +412,83 @@ fn edited(image: &[u8], edit: impl FnOnce(&mut Model<'_>)) -> Result<Vec<u8>> {
         .encode(&mut out)
         .map_err(|e| anyhow::anyhow!("{e:?}"))?;
     out.truncate(n);
+    myogrip_keys::sign(&mut out, &myogrip_keys::test_key(), counter)?;
     Ok(out)
+}
+
+/// The anti-rollback counter of a signed model file.
+fn counter_of(image: &[u8]) -> Result<u64> {
+    Ok(myogrip_shared::model::SignatureBlock::of(image)
+        .context("the model has no signature block")?
+        .counter)
+}
+
+/// The second test clinic's key (firmware/keys): a signer the firmware does not trust.
+const OTHER_CLINIC_KEY: &str = include_str!("../../../firmware/keys/other-clinic.key");
+
+/// Models the controller must refuse by their signature, each sent with `myogrip flash`
+/// while the hand holds Cuboid0: a forged signature, another clinic's key, and an older
+/// model replayed (a counter below the running one's). Each is refused with its reason,
+/// the running model's heartbeat never changes, and the hand goes on holding the object.
+fn untrusted_models(ctx: &Ctx) -> Result<()> {
+    use ed25519_dalek::pkcs8::DecodePrivateKey as _;
+    let good_crc = image_crc32(&ctx.image);
+    let running = counter_of(&ctx.image)?;
+    let monitor = Monitor::start()?;
+    let mut hand = hand(&["--object", "Cuboid0"])?;
+    let model_arg = ctx.model.to_string_lossy().into_owned();
+    let _ctrl = controller(&[
+        "--model",
+        &model_arg,
+        "--lockstep",
+        "--exit-after-episode",
+        "5",
+        "--max-wall-s",
+        "120",
+    ])?;
+    monitor.wait_for(Duration::from_secs(60), in_contact)?;
+    let tweak = |m: &mut Model<'_>| m.features.iemgmax[0] *= 0.999;
+    let mut forged = edited(&ctx.image, running + 1, tweak)?;
+    let n = forged.len();
+    forged[n - 1] ^= 0x01; // the signature's last byte
+    let mut other_clinic = edited(&ctx.image, running + 1, tweak)?;
+    let other = ed25519_dalek::SigningKey::from_pkcs8_pem(OTHER_CLINIC_KEY)
+        .map_err(|e| anyhow::anyhow!("other-clinic.key: {e}"))?;
+    myogrip_keys::sign(&mut other_clinic, &other, running + 1)?;
+    let replayed = edited(&ctx.image, running.saturating_sub(1), tweak)?;
+    let cases: [(&str, &[u8], &str); 3] = [
+        ("forged signature", &forged, "BadSignature"),
+        ("another clinic's key", &other_clinic, "WrongKey"),
+        ("older model replayed", &replayed, "Rollback"),
+    ];
+    let mut refused_at = Instant::now();
+    for (name, bytes, word) in cases {
+        let file = path(&format!("untrusted-{}.myogrip", name.replace(' ', "-")));
+        std::fs::write(&file, bytes)?;
+        let (status, text) = flash(Path::new(&file), &[])?;
+        ensure!(!status.success(), "{name}: myogrip flash succeeded: {text}");
+        ensure!(
+            text.contains(word),
+            "{name}: the error does not say `{word}`: {text}"
+        );
+        refused_at = Instant::now();
+        println!("{}", serde_json::json!({"refused": name, "reason": word}));
+    }
+    // The hand still holds the object after the last refusal, under the model it had.
+    monitor.wait_for(
+        Duration::from_secs(30),
+        |m| matches!(m, Message::Touch(t) if t.touched.bits() != 0),
+    )?;
+    let msgs = monitor.messages();
+    let contact_after = msgs.iter().any(|(t, m)| *t > refused_at && in_contact(m));
+    let only_old = msgs.iter().all(|(_, m)| match m {
+        Message::ControllerHeartbeat(h) => h.model_crc32 == good_crc,
+        _ => true,
+    });
+    let _ = hand.wait(Duration::from_secs(30));
+    ensure!(contact_after, "the hand let go after the refusals");
+    ensure!(only_old, "another model ran");
+    Ok(())
 }
 
 fn rejections(ctx: &Ctx) -> Result<()> {
@@ -425,7 +506,9 @@ fn rejections(ctx: &Ctx) -> Result<()> {
     let mid = corrupt.len() / 2;
     corrupt[mid] ^= 0x40;
     let truncated = ctx.image[..ctx.image.len() / 2].to_vec();
-    let paper = edited(&ctx.image, |m| m.time_base = TimeBase::Paper)?;
+    let paper = edited(&ctx.image, counter_of(&ctx.image)? + 1, |m| {
+        m.time_base = TimeBase::Paper
+    })?;
     let cases: [RejectCase; 3] = [
         (
             "corrupt",
@@ -505,7 +588,9 @@ fn update_during_grasp(ctx: &Ctx) -> Result<()> {
     ])?;
     monitor.wait_for(Duration::from_secs(60), in_contact)?;
     // Another compatible model (one channel's calibration a little different).
-    let new = edited(&ctx.image, |m| m.features.iemgmax[0] *= 0.999)?;
+    let new = edited(&ctx.image, counter_of(&ctx.image)? + 1, |m| {
+        m.features.iemgmax[0] *= 0.999
+    })?;
     let new_crc = image_crc32(&new);
     ensure!(new_crc != old_crc, "the edited model is the same file");
     let file = path("during-grasp.myogrip");
