@@ -27,11 +27,16 @@ type Device = Controller<SimBus, Flash, SimWatchdog>;
 
 /// What the device runs from the start.
 const PROVISIONED: &[u8] = include_bytes!("../../shared/vectors/model.myogrip");
-/// What a transfer may carry: the same model, the other vector model.
-const IMAGES: [&[u8]; 2] = [
-    PROVISIONED,
-    include_bytes!("../../shared/vectors/model-layered.myogrip"),
-];
+/// What a transfer may carry: the same model (its counter is the running one's: a
+/// rollback), the other vector model signed again with a higher counter (an update).
+fn images() -> &'static [Vec<u8>; 2] {
+    static IMAGES: std::sync::LazyLock<[Vec<u8>; 2]> = std::sync::LazyLock::new(|| {
+        let mut update = include_bytes!("../../shared/vectors/model-layered.myogrip").to_vec();
+        myogrip_keys::sign(&mut update, &myogrip_keys::test_key(), 2).expect("signing");
+        [PROVISIONED.to_vec(), update]
+    });
+    &IMAGES
+}
 /// Actions per input: bounds the time per run.
 const MAX_ACTIONS: usize = 512;
 
@@ -119,7 +124,7 @@ fn boot(flash: Flash, now_us: u64) -> Device {
 }
 
 fn image(second: bool) -> &'static [u8] {
-    IMAGES[usize::from(second)]
+    &images()[usize::from(second)]
 }
 
 impl Harness {

@@ -58,6 +58,21 @@ pub fn run() -> Result<()> {
     step("test", &mut || {
         sh::run(cargo().args(["test", "--workspace"]))
     });
+    // A brief random sample of power cuts and bad writes over model transfers (the 10^6 run
+    // is in docs/lab-notes/2026-12-21-signing.md).
+    step("power-cuts", &mut || {
+        sh::run(cargo().args([
+            "run",
+            "--release",
+            "-p",
+            "myogrip-firmware",
+            "--example",
+            "power_cuts",
+            "--",
+            "--samples",
+            "20000",
+        ]))
+    });
     step("build-nostd", &mut || nostd::run().map(|_| ()));
     for board in fw::BOARDS {
         step(board.ci_step, &mut || fw::build(board, true).map(|_| ()));

@@ -133,7 +133,7 @@ fn main() -> ExitCode {
         for _ in 0..PER_SETUP.min(samples - c.samples) {
             let mut dev = boot(base.reboot());
             let op = (splitmix(&mut rng) % u64::from(ops)) as u32;
-            let corrupt = splitmix(&mut rng) % 4 == 0;
+            let corrupt = splitmix(&mut rng).is_multiple_of(4);
             if corrupt {
                 dev.flash_mut().corrupt_write_at(op);
                 c.corruptions += 1;
@@ -166,7 +166,7 @@ fn main() -> ExitCode {
             }
             if runs == new {
                 c.new_after += 1;
-            } else if splitmix(&mut rng) % 16 == 0 {
+            } else if splitmix(&mut rng).is_multiple_of(16) {
                 // The old model runs: the floor never refuses the update.
                 c.retried += 1;
                 if !matches!(send(&mut dev, &pool[new]), Outcome::Complete { .. }) {

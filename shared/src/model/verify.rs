@@ -59,7 +59,7 @@ impl TrustedKey {
         Some(TrustedKey {
             public: *public,
             minus_a,
-            b_minus_a: &ED25519_BASEPOINT_POINT + &minus_a,
+            b_minus_a: ED25519_BASEPOINT_POINT + minus_a,
         })
     }
 
@@ -147,7 +147,7 @@ impl Verification {
                         break;
                     }
                     self.bit -= 1;
-                    self.acc = &self.acc + &self.acc;
+                    self.acc = self.acc + self.acc;
                     let add = match (bit(&self.k, self.bit), bit(&self.s, self.bit)) {
                         (false, false) => None,
                         (true, false) => Some(&key.minus_a),
@@ -155,7 +155,7 @@ impl Verification {
                         (true, true) => Some(&key.b_minus_a),
                     };
                     if let Some(point) = add {
-                        self.acc = &self.acc + point;
+                        self.acc += point;
                     }
                 }
                 if self.bit == 0 {

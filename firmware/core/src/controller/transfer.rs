@@ -40,6 +40,9 @@ pub(super) struct Transfer {
     stalled: bool,
 }
 
+// No allocator to box the large variant in: the check's state lives here, and fw bench
+// counts it in the controller's RAM.
+#[allow(clippy::large_enum_variant)]
 enum State {
     Idle,
     Receiving(Receiving),
