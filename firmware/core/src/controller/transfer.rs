@@ -320,9 +320,10 @@ where
     fn refuse(&mut self, (reason, detail, value): Refusal, now_us: u64) {
         let next_seq = match &self.transfer.state {
             State::Receiving(r) => seq_u16(r.next_seq),
+            State::Verifying(v) => seq_u16(v.segments),
             _ => 0,
         };
-        if matches!(self.transfer.state, State::Receiving(_)) {
+        if self.transfer.receiving() {
             self.counters.transfers_aborted = self.counters.transfers_aborted.saturating_add(1);
         }
         self.transfer.state = State::Idle;
@@ -554,7 +555,7 @@ where
         }
     }
 
-    /// One step of the signature check (one poll's work, ≤ 0.1 M instructions: fw bench);
+    /// One step of the signature check (one poll's work, ≤ 150 000 instructions: fw bench);
     /// at its end the commit or the abort. Returns whether it queued a frame.
     fn verify_step(&mut self, now_us: u64) -> bool {
         let State::Verifying(v) = &mut self.transfer.state else {
