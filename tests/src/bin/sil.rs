@@ -427,15 +427,17 @@ fn counter_of(image: &[u8]) -> Result<u64> {
 const OTHER_CLINIC_KEY: &str = include_str!("../../../firmware/keys/other-clinic.key");
 
 /// Models the controller must refuse by their signature, each sent with `myogrip flash`
-/// while the hand holds Cuboid0: a forged signature, another clinic's key, and an older
+/// once the hand holds Cuboid0: a forged signature, another clinic's key, and an older
 /// model replayed (a counter below the running one's). Each is refused with its reason,
-/// the running model's heartbeat never changes, and the hand goes on holding the object.
+/// the heartbeat names the running model throughout, and the hand goes on with the model
+/// it had: the pickup lifts the object.
 fn untrusted_models(ctx: &Ctx) -> Result<()> {
     use ed25519_dalek::pkcs8::DecodePrivateKey as _;
     let good_crc = image_crc32(&ctx.image);
     let running = counter_of(&ctx.image)?;
     let monitor = Monitor::start()?;
-    let mut hand = hand(&["--object", "Cuboid0"])?;
+    let trace_path = path("untrusted-Cuboid0.csv");
+    let mut hand = hand(&["--object", "Cuboid0", "--trace", &trace_path])?;
     let model_arg = ctx.model.to_string_lossy().into_owned();
     let _ctrl = controller(&[
         "--model",
@@ -444,7 +446,7 @@ fn untrusted_models(ctx: &Ctx) -> Result<()> {
         "--exit-after-episode",
         "5",
         "--max-wall-s",
-        "120",
+        "300",
     ])?;
     monitor.wait_for(Duration::from_secs(60), in_contact)?;
     let tweak = |m: &mut Model<'_>| m.features.iemgmax[0] *= 0.999;
@@ -461,7 +463,6 @@ fn untrusted_models(ctx: &Ctx) -> Result<()> {
         ("another clinic's key", &other_clinic, "WrongKey"),
         ("older model replayed", &replayed, "Rollback"),
     ];
-    let mut refused_at = Instant::now();
     for (name, bytes, word) in cases {
         let file = path(&format!("untrusted-{}.myogrip", name.replace(' ', "-")));
         std::fs::write(&file, bytes)?;
@@ -471,23 +472,25 @@ fn untrusted_models(ctx: &Ctx) -> Result<()> {
             text.contains(word),
             "{name}: the error does not say `{word}`: {text}"
         );
-        refused_at = Instant::now();
         println!("{}", serde_json::json!({"refused": name, "reason": word}));
     }
-    // The hand still holds the object after the last refusal, under the model it had.
-    monitor.wait_for(
-        Duration::from_secs(30),
-        |m| matches!(m, Message::Touch(t) if t.touched.bits() != 0),
-    )?;
-    let msgs = monitor.messages();
-    let contact_after = msgs.iter().any(|(t, m)| *t > refused_at && in_contact(m));
-    let only_old = msgs.iter().all(|(_, m)| match m {
+    let (status, _) = hand.wait(EPISODE_WALL)?;
+    ensure!(status.success(), "myogrip-hand exited with {status}");
+    let o = trace_csv::read_file(Path::new(&trace_path))?.outcome();
+    let only_old = monitor.messages().iter().all(|(_, m)| match m {
         Message::ControllerHeartbeat(h) => h.model_crc32 == good_crc,
         _ => true,
     });
-    let _ = hand.wait(Duration::from_secs(30));
-    ensure!(contact_after, "the hand let go after the refusals");
+    println!(
+        "{}",
+        serde_json::json!({"untrusted_models_refused": 3, "lifted": o.lifted,
+            "released": o.released, "success": o.success, "max_height_m": o.max_height_m})
+    );
     ensure!(only_old, "another model ran");
+    ensure!(
+        o.lifted,
+        "the hand did not lift Cuboid0 with the model it had: {o:?}"
+    );
     Ok(())
 }
 
