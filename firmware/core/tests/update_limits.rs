@@ -278,7 +278,13 @@ fn an_update_stored_during_a_grasp_waits_until_the_hand_has_let_go() {
             _ => None,
         })
         .collect();
-    assert!((3..=4).contains(&pending.len()), "{pending:?}");
+    // One a second; the first went out in the poll that committed the image, among the
+    // flasher's frames, so three seconds hold two or three more.
+    assert!((2..=4).contains(&pending.len()), "{pending:?}");
+    assert!(
+        pending.windows(2).all(|w| w[1].0 - w[0].0 >= 999_000),
+        "{pending:?}"
+    );
     assert!(
         pending
             .iter()

@@ -301,6 +301,12 @@ where
                 }
             }
         }
+        // A step of a received model's signature check (CPU only, no stall): before the
+        // reports, so that a model it activates is named by this poll's heartbeat and
+        // fault frames, as one activated by End is.
+        if self.check_work(now_us) {
+            self.flush();
+        }
         self.transfer_timeout(now_us);
         self.update_hand_faults(now_us);
         self.check_trial(now_us);

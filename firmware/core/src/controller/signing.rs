@@ -2,7 +2,7 @@
 //! (`MYOGRIP_CLINIC_KEY`, firmware/core/build.rs; the test key by default), with a counter
 //! above the running model's. The check itself is shared's
 //! ([`myogrip_shared::model::verify`]); a transfer runs it a step per poll
-//! (`transfer::Controller::transfer_work`), boot and `provision` at once.
+//! (`transfer::Controller::check_work`), boot and `provision` at once.
 
 use myogrip_shared::model::verify::{SignatureError, TrustedKey, Verification};
 use myogrip_shared::model::{FORMAT_VERSION, Header, ModelError, SignatureBlock};

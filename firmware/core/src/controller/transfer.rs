@@ -48,7 +48,7 @@ enum State {
     Receiving(Receiving),
     /// Every segment is stored and the image read back into the model buffer, its CRC,
     /// decoder and compatibility checked: its signature is checked a step per poll
-    /// (`transfer_work`), and End gets no answer until `Complete` or the abort.
+    /// (`check_work`), and End gets no answer until `Complete` or the abort.
     Verifying(Verifying),
     /// The last transfer completed: a repeated End gets the same Complete.
     Completed {
@@ -415,9 +415,6 @@ where
     /// [`BUSY_ACK_INTERVAL_MS`]. Returns whether it queued a frame.
     #[inline(never)]
     pub(super) fn transfer_work(&mut self, now_us: u64) -> bool {
-        if matches!(self.transfer.state, State::Verifying(_)) {
-            return self.verify_step(now_us);
-        }
         let State::Receiving(r) = &mut self.transfer.state else {
             return false;
         };
@@ -514,7 +511,7 @@ where
                 };
                 return self.send_ack(ack);
             }
-            // Checking the signature: `Complete` or the abort follows from `transfer_work`.
+            // Checking the signature: `Complete` or the abort follows from `check_work`.
             State::Verifying(_) => return,
             State::Receiving(r) => {
                 if r.erasing() {
@@ -557,7 +554,8 @@ where
 
     /// One step of the signature check (one poll's work, ≤ 150 000 instructions: fw bench);
     /// at its end the commit or the abort. Returns whether it queued a frame.
-    fn verify_step(&mut self, now_us: u64) -> bool {
+    #[inline(never)]
+    pub(super) fn check_work(&mut self, now_us: u64) -> bool {
         let State::Verifying(v) = &mut self.transfer.state else {
             return false;
         };
