@@ -303,10 +303,8 @@ where
         }
         // A step of a received model's signature check (CPU only, no stall): before the
         // reports, so that a model it activates is named by this poll's heartbeat and
-        // fault frames, as one activated by End is.
-        if self.check_work(now_us) {
-            self.flush();
-        }
+        // fault frames, as one activated by End is; its answer goes out with them.
+        self.check_work(now_us);
         self.transfer_timeout(now_us);
         self.update_hand_faults(now_us);
         self.check_trial(now_us);

@@ -553,28 +553,23 @@ where
     }
 
     /// One step of the signature check (one poll's work, ≤ 150 000 instructions: fw bench);
-    /// at its end the commit or the abort. Returns whether it queued a frame.
+    /// at its end the commit or the abort (queued: the poll's flush sends it).
     #[inline(never)]
-    pub(super) fn check_work(&mut self, now_us: u64) -> bool {
+    pub(super) fn check_work(&mut self, now_us: u64) {
         let State::Verifying(v) = &mut self.transfer.state else {
-            return false;
+            return;
         };
         let image = self.buf.get(..v.size as usize).unwrap_or_default();
         let Some(key) = self.trusted.as_ref() else {
             let refusal = (AbortReason::WrongKey, DETAIL_NONE, 0);
-            self.refuse(refusal, now_us);
-            return true;
+            return self.refuse(refusal, now_us);
         };
         match v.check.step(image, key) {
-            None => false,
-            Some(Err(e)) => {
-                self.refuse((signing::abort_reason(e), DETAIL_NONE, 0), now_us);
-                true
-            }
+            None => {}
+            Some(Err(e)) => self.refuse((signing::abort_reason(e), DETAIL_NONE, 0), now_us),
             Some(Ok(())) => {
                 let (slot, size, crc, segments) = (v.slot, v.size, v.crc, v.segments);
                 self.finish_transfer(slot, size, crc, segments, now_us);
-                true
             }
         }
     }
