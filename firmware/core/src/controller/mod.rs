@@ -82,6 +82,7 @@ pub mod compat;
 mod faults;
 pub mod ports;
 pub mod safety;
+mod signing;
 #[cfg(any(test, feature = "sim"))]
 pub mod sim;
 pub mod slots;
@@ -98,6 +99,7 @@ pub use boot::{BootReport, SlotStatus};
 pub use compat::{DeviceConfig, Incompatibility, RATE_TOLERANCE_PPM};
 pub use faults::{ActiveFault, BusErrorCounts, Counters, FaultSet, RejectCounts};
 pub use ports::{BusHealth, CanBus, Clock, EmgAdc, ModelFlash, Watchdog};
+pub use signing::CLINIC_KEY;
 pub use slots::{Geometry, SlotError, SlotId};
 pub use transfer::TRANSFER_WINDOW;
 
@@ -106,6 +108,7 @@ use heapless::Deque;
 use myogrip_shared::emg::schedule::DEFAULT_CONTROL_PERIOD_US;
 use myogrip_shared::emg::{FeatureExtractor, TickSchedule};
 use myogrip_shared::joints::JOINT_COUNT;
+use myogrip_shared::model::verify::TrustedKey;
 use myogrip_shared::network::{MAX_HIDDEN, MAX_OUTPUTS, NetState, PACK_LANES, PackedNet};
 use myogrip_shared::protocol::{self, DETAIL_NONE, FaultReason, Message, ModelSlot, NodeState};
 
@@ -143,6 +146,8 @@ struct Active {
     seq: u32,
     image_crc: u32,
     image_len: u32,
+    /// Its anti-rollback counter: the floor an update must exceed.
+    counter: u64,
     /// Shape and shifts of the weights in [`Controller`]'s packed copy.
     net: PackedNet,
     channels: usize,
@@ -201,12 +206,16 @@ pub struct Controller<B: CanBus, F, W> {
     max_seq: u32,
     /// The fault frame sent while there is no model: reason and detail.
     no_model: (FaultReason, u8),
-    transfer: transfer::Transfer,
     /// A stored update waiting for a safe moment.
     pending: Option<transfer::Pending>,
     /// The active model's trial, while it runs on one.
     trial: Option<trial::Trial>,
     flash: F,
+    /// After what the sample path reads: with a model's signature check in it, it is
+    /// large.
+    transfer: transfer::Transfer,
+    /// The clinic's key, decoded ([`signing`]); `None` only for a key build.rs refuses.
+    trusted: Option<TrustedKey>,
     buf: [u8; MAX_ACTIVE_IMAGE_BYTES],
     /// The active model's weights, packed (outside `Active` so that activating packs in
     /// place instead of moving 5.3 KiB through the stack).
@@ -263,6 +272,7 @@ where
             transfer: transfer::Transfer::IDLE,
             pending: None,
             trial: None,
+            trusted: signing::trusted_key(),
             last_contact_us: now_us,
             touch_counter: None,
             hand_heartbeat_counter: None,
@@ -291,6 +301,10 @@ where
                 }
             }
         }
+        // A step of a received model's signature check (CPU only, no stall): before the
+        // reports, so that a model it activates is named by this poll's heartbeat and
+        // fault frames, as one activated by End is; its answer goes out with them.
+        self.check_work(now_us);
         self.transfer_timeout(now_us);
         self.update_hand_faults(now_us);
         self.check_trial(now_us);
@@ -431,6 +445,12 @@ where
     /// CRC-32C of the active image (the heartbeat's `model_crc32`; 0 without a model).
     pub fn active_model_crc(&self) -> u32 {
         self.active.as_ref().map_or(0, |a| a.image_crc)
+    }
+
+    /// The active model's anti-rollback counter: an update must be above it (0 without a
+    /// model).
+    pub fn active_counter(&self) -> u64 {
+        self.active.as_ref().map_or(0, |a| a.counter)
     }
 
     /// The active slot's sequence number (0 without a model).
