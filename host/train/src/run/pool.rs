@@ -139,11 +139,7 @@ impl FitnessPool {
                 &mut w.env1,
                 &mut w.env2,
             )?;
-            let env2: Vec<f64> = f
-                .env2
-                .chunks(self.placements.len())
-                .map(|per_placement| mean(per_placement))
-                .collect();
+            let env2: Vec<f64> = f.env2.chunks(self.placements.len()).map(mean).collect();
             Ok(Scored {
                 total: f.env1 + env2.iter().sum::<f64>(),
                 env1: f.env1,
