@@ -76,7 +76,13 @@ fn every_single_byte_corruption_is_rejected_with_a_sensible_error() {
             let err = Model::decode(&damaged).expect_err("corruption accepted");
             let sensible = match pos {
                 0..4 => matches!(err, ModelError::BadMagic { .. }),
-                4..6 => matches!(err, ModelError::UnsupportedVersion { .. }),
+                // An older version that a `read-v1` build reads has no signature block:
+                // the length is then wrong, and the file is never misread.
+                4..6 => {
+                    matches!(err, ModelError::UnsupportedVersion { .. })
+                        || (cfg!(feature = "read-v1")
+                            && matches!(err, ModelError::TrailingBytes { .. }))
+                }
                 6..8 => matches!(err, ModelError::UnsupportedFlags { .. }),
                 8..12 => matches!(
                     err,

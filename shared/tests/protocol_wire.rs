@@ -147,14 +147,15 @@ fn undefined_enum_values_are_refused_with_the_signal_named() {
         bad(0x580, &[4, 1, 0, 0, 0, 0, 0, 0]),
         bad_value(0x580, "Status", 4)
     );
-    // Abort reason 0 and 13, both directions.
+    // Abort reason 0 and one past the last defined, both directions.
     assert_eq!(
         bad(0x581, &[0, 0, 0, 0, 0, 0, 0, 0]),
         bad_value(0x581, "Reason", 0)
     );
+    let past = AbortReason::VALUES.iter().map(|v| v.0).max().unwrap() + 1;
     assert_eq!(
-        bad(0x603, &[13, 0, 0, 0, 0, 0, 0, 0]),
-        bad_value(0x603, "Reason", 13)
+        bad(0x603, &[past, 0, 0, 0, 0, 0, 0, 0]),
+        bad_value(0x603, "Reason", past.into())
     );
 }
 
@@ -227,7 +228,7 @@ fn every_enum_value_round_trips_through_its_frame() {
             FaultReason::from_u8(raw).is_some(),
             FaultReason::VALUES.iter().any(|v| v.0 == raw)
         );
-        assert_eq!(AbortReason::from_u8(raw).is_some(), (1..=12).contains(&raw));
+        assert_eq!(AbortReason::from_u8(raw).is_some(), (1..=16).contains(&raw));
         assert_eq!(AckStatus::from_u8(raw).is_some(), (1..=3).contains(&raw));
         assert_eq!(NodeState::from_u8(raw).is_some(), raw <= 4);
         assert_eq!(ModelSlot::from_u8(raw).is_some(), raw <= 2);
