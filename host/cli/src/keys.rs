@@ -1,8 +1,9 @@
 //! `myogrip keys` and `myogrip sign`: the clinic's key pair and model signatures
 //! (host/keys; the format: `myogrip_shared::model::signature`).
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use anyhow::Context;
+use myogrip_world::files;
 
 #[derive(clap::Subcommand, Debug)]
 pub enum KeysCommand {
@@ -50,8 +51,7 @@ pub fn run(cmd: &KeysCommand) -> anyhow::Result<()> {
 pub fn sign(args: &SignArgs) -> anyhow::Result<()> {
     let key = myogrip_keys::read_signing_key(&args.key)?;
     let counter = args.counter.unwrap_or_else(myogrip_keys::counter_now);
-    let block = myogrip_keys::sign_in_place(&args.model, &key, counter)
-        .with_context(|| format!("{}", args.model.display()))?;
+    let block = sign_in_place(&args.model, &key, counter)?;
     println!(
         "signed {}: key id {}, counter {}",
         args.model.display(),
@@ -59,6 +59,20 @@ pub fn sign(args: &SignArgs) -> anyhow::Result<()> {
         block.counter
     );
     Ok(())
+}
+
+/// Signs the model file at `path` in place, written whole or not at all
+/// (`files::write_atomic`): a broken model is refused and the file left as it was.
+pub fn sign_in_place(
+    path: &Path,
+    key: &ed25519_dalek::SigningKey,
+    counter: u64,
+) -> anyhow::Result<myogrip_shared::model::SignatureBlock> {
+    let mut file = std::fs::read(path).with_context(|| format!("reading {}", path.display()))?;
+    let block = myogrip_keys::sign(&mut file, key, counter)
+        .with_context(|| format!("signing {}", path.display()))?;
+    files::write_atomic(path, &file, files::Existing::Replace)?;
+    Ok(block)
 }
 
 /// Lower-case hex of `bytes`.

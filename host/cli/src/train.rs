@@ -268,7 +268,7 @@ pub fn run(args: &TrainArgs) -> anyhow::Result<()> {
             );
             if let Some(key) = &sign_key {
                 let path = dir.join(MODEL_FILE);
-                let block = myogrip_keys::sign_in_place(&path, key, myogrip_keys::counter_now())?;
+                let block = crate::keys::sign_in_place(&path, key, myogrip_keys::counter_now())?;
                 eprintln!(
                     "signed {}: key id {}, counter {}",
                     path.display(),

@@ -1,7 +1,4 @@
 //! Signing a model file and the reference check.
-use std::io::Write;
-use std::path::Path;
-
 use anyhow::{Context, Result, anyhow, bail};
 use ed25519_dalek::{Signer, SigningKey, Verifier, VerifyingKey};
 use myogrip_shared::model::signature::{
@@ -34,29 +31,6 @@ pub fn sign(file: &mut [u8], key: &SigningKey, counter: u64) -> Result<Signature
     let signature = key.sign(part).to_bytes();
     set_signature(file, &signature).context("writing the signature")?;
     SignatureBlock::of(file).context("reading the block back")
-}
-
-/// Signs the model file at `path` in place: a temporary file beside it, synced, then
-/// renamed over it, so the old file stays whole on any failure.
-pub fn sign_in_place(path: &Path, key: &SigningKey, counter: u64) -> Result<SignatureBlock> {
-    let mut file = std::fs::read(path).with_context(|| format!("reading {}", path.display()))?;
-    let block =
-        sign(&mut file, key, counter).with_context(|| format!("signing {}", path.display()))?;
-    let dir = match path.parent() {
-        Some(p) if !p.as_os_str().is_empty() => p,
-        _ => Path::new("."),
-    };
-    let mut tmp = tempfile::Builder::new()
-        .prefix(".myogrip-")
-        .tempfile_in(dir)
-        .with_context(|| format!("creating a temporary file in {}", dir.display()))?;
-    tmp.write_all(&file)
-        .and_then(|()| tmp.as_file().sync_all())
-        .with_context(|| format!("writing {}", tmp.path().display()))?;
-    tmp.persist(path)
-        .map_err(|e| e.error)
-        .with_context(|| format!("moving the signed file over {}", path.display()))?;
-    Ok(block)
 }
 
 /// What a model file says about its signer, and whether the signature verifies.
@@ -152,25 +126,5 @@ mod tests {
             Verification::run(&file, &trusted),
             Err(SignatureError::WrongKey)
         );
-    }
-
-    #[test]
-    fn signing_in_place_replaces_the_file_whole_and_refuses_a_broken_one() {
-        let dir = tempfile::tempdir().unwrap();
-        let path = dir.path().join("m.myogrip");
-        std::fs::write(&path, unsigned()).unwrap();
-        sign_in_place(&path, &test_key(), 7).unwrap();
-        let signed = std::fs::read(&path).unwrap();
-        assert!(
-            check(&signed, &test_key().verifying_key())
-                .unwrap()
-                .verified
-        );
-        assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 1);
-        let mut broken = signed.clone();
-        broken[30] ^= 0xFF;
-        std::fs::write(&path, &broken).unwrap();
-        assert!(sign_in_place(&path, &test_key(), 8).is_err());
-        assert_eq!(std::fs::read(&path).unwrap(), broken);
     }
 }
