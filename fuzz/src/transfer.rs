@@ -15,28 +15,76 @@ use embedded_can::{ExtendedId, Frame, StandardId};
 use myogrip_firmware::controller::sim::flasher::{Flasher, Seg};
 use myogrip_firmware::controller::sim::{SimBus, SimFlash, SimWatchdog};
 use myogrip_firmware::controller::{Controller, DeviceConfig};
-use myogrip_shared::network::JOINT_RANGES_CENTIDEG;
+use myogrip_shared::model::Model;
+use myogrip_shared::network::{JOINT_RANGES_CENTIDEG, Topology};
 use myogrip_shared::protocol::{
     AbortReason, DETAIL_NONE, HandHeartbeat, Message, NodeState, PROTOCOL_VERSION, RawFrame,
     TransferAbort, TransferBegin, TransferEnd, image_crc32, segment, segment_count,
 };
+use std::sync::LazyLock;
 
 /// 16 KiB of flash, 8-byte writes, 2 KiB pages: two 8 KiB slots (as the firmware tests).
 type Flash = SimFlash<16384, 8, 2048>;
 type Device = Controller<SimBus, Flash, SimWatchdog>;
 
-/// What the device runs from the start.
-const PROVISIONED: &[u8] = include_bytes!("../../shared/vectors/model.myogrip");
-/// What a transfer may carry: the same model (its counter is the running one's: a
-/// rollback), the other vector model signed again with a higher counter (an update).
-fn images() -> &'static [Vec<u8>; 2] {
-    static IMAGES: std::sync::LazyLock<[Vec<u8>; 2]> = std::sync::LazyLock::new(|| {
-        let mut update = include_bytes!("../../shared/vectors/model-layered.myogrip").to_vec();
-        myogrip_keys::sign(&mut update, &myogrip_keys::test_key(), 2).expect("signing");
-        [PROVISIONED.to_vec(), update]
+/// The images a run uses, built once: small models so that a whole transfer costs tens of
+/// frames instead of hundreds (the fuzzer's rate is in fuzz/README.md), and the layered
+/// vector model for transfers across many windows.
+struct Images {
+    /// What the device runs from the start (counter 1): sent again, a rollback.
+    running: Vec<u8>,
+    /// A small update (counter 2).
+    update: Vec<u8>,
+    /// The layered vector model (counter 3).
+    large: Vec<u8>,
+    /// `(size, CRC-32)` of each, as Begin and End carry them.
+    begin: [(u32, u32); 3],
+}
+
+#[derive(Arbitrary, Clone, Copy, Debug)]
+enum Img {
+    Running,
+    Update,
+    Large,
+}
+
+const LAYERED_VECTOR: &[u8] = include_bytes!("../../shared/vectors/model-layered.myogrip");
+
+/// The layered vector model cut down to `hidden` neurons, signed with the test key.
+fn small_model(hidden: u8, counter: u64) -> Vec<u8> {
+    let base = Model::decode(LAYERED_VECTOR).expect("the layered vector model decodes");
+    let topology = Topology {
+        hidden,
+        ..base.topology
+    };
+    let model = Model {
+        topology,
+        weights: &base.weights[..2 * topology.param_count()],
+        ..base
+    };
+    let mut file = vec![0; model.encoded_len().expect("a small model has a length")];
+    model.encode(&mut file).expect("a small model encodes");
+    myogrip_keys::sign(&mut file, &myogrip_keys::test_key(), counter).expect("signing");
+    file
+}
+
+fn images() -> &'static Images {
+    static IMAGES: LazyLock<Images> = LazyLock::new(|| {
+        let running = small_model(1, 1);
+        let update = small_model(2, 2);
+        let mut large = LAYERED_VECTOR.to_vec();
+        myogrip_keys::sign(&mut large, &myogrip_keys::test_key(), 3).expect("signing");
+        let begin = [&running, &update, &large].map(|i| (i.len() as u32, image_crc32(i)));
+        Images {
+            running,
+            update,
+            large,
+            begin,
+        }
     });
     &IMAGES
 }
+
 /// Actions per input: bounds the time per run.
 const MAX_ACTIONS: usize = 512;
 
@@ -51,22 +99,22 @@ enum Action {
     },
     /// Begin for image `image`, or with an arbitrary size and CRC.
     Begin {
-        image: bool,
+        image: Img,
         fake: Option<(u32, u32)>,
     },
     /// Segment `seq` of image `image` (wrapped into its range unless `raw_seq`), with one
     /// byte optionally flipped.
     Data {
-        image: bool,
+        image: Img,
         seq: u16,
         raw_seq: bool,
         flip: Option<(u8, u8)>,
     },
     /// Segments `first..first+count` of image `image` in order: a whole window at once.
-    Window { image: bool, first: u16, count: u8 },
+    Window { image: Img, first: u16, count: u8 },
     /// End for image `image`, or with an arbitrary size and CRC.
     End {
-        image: bool,
+        image: Img,
         fake: Option<(u32, u32)>,
     },
     /// The flasher's abort.
@@ -83,7 +131,7 @@ enum Action {
     /// `budget` frames, segment faults from `faults` (seq mod 64 → drop, duplicate,
     /// corrupt, swap), an optional cancel after `abort_at` acked segments.
     Flasher {
-        image: bool,
+        image: Img,
         budget: u16,
         faults: Vec<(u8, u8)>,
         abort_at: Option<u16>,
@@ -106,11 +154,33 @@ pub fn run(input: &[u8]) {
         h.act(action);
         h.check();
     }
-    // Power cycle on the same flash: a model still runs.
-    let flash = h.dev.flash().reboot();
-    let dev = boot(flash, h.now_us);
+    // Power cycle on the same flash: a model still runs. Booting is a function of the
+    // flash's bytes, and the provisioned flash was rebooted once in `provisioned()`, so
+    // only a changed flash is booted again (each boot checks a signature: most of a short
+    // run's time).
+    if h.dev.flash().contents() != provisioned().flash().contents() {
+        assert_boots(h.dev.flash(), h.now_us);
+    }
+}
+
+/// A reboot on `flash` finds a model and writes nothing twice.
+fn assert_boots(flash: &Flash, now_us: u64) {
+    let dev = boot(flash.reboot(), now_us);
     assert_ne!(dev.active_model_crc(), 0, "no model after a reboot");
     assert_eq!(dev.flash().double_writes(), 0);
+}
+
+/// A device booted on an empty flash and provisioned with the running image, built once
+/// and cloned for every run.
+fn provisioned() -> &'static Device {
+    static DEVICE: LazyLock<Device> = LazyLock::new(|| {
+        let mut dev = boot(Flash::new(), 0);
+        dev.provision(&images().running)
+            .expect("the small model provisions");
+        assert_boots(dev.flash(), 0);
+        dev
+    });
+    &DEVICE
 }
 
 fn boot(flash: Flash, now_us: u64) -> Device {
@@ -123,17 +193,19 @@ fn boot(flash: Flash, now_us: u64) -> Device {
     )
 }
 
-fn image(second: bool) -> &'static [u8] {
-    &images()[usize::from(second)]
+fn image(i: Img) -> &'static [u8] {
+    let images = images();
+    match i {
+        Img::Running => &images.running,
+        Img::Update => &images.update,
+        Img::Large => &images.large,
+    }
 }
 
 impl Harness {
     fn new() -> Harness {
-        let mut dev = boot(Flash::new(), 0);
-        dev.provision(PROVISIONED)
-            .expect("the vector model provisions");
         Harness {
-            dev,
+            dev: provisioned().clone(),
             now_us: 0,
             sample_no: 0,
         }
@@ -312,7 +384,6 @@ impl Harness {
     }
 }
 
-fn real(second: bool) -> (u32, u32) {
-    let img = image(second);
-    (img.len() as u32, image_crc32(img))
+fn real(i: Img) -> (u32, u32) {
+    images().begin[i as usize]
 }

@@ -136,6 +136,7 @@ pub const TX_QUEUE_LEN: usize = 16;
 pub const RX_FRAMES_PER_POLL: usize = 32;
 
 /// Packed weights on a word boundary, as the network kernel's `LDM` needs ([`crate::kernels`]).
+#[derive(Clone)]
 #[repr(C, align(4))]
 struct PackedWeights([[i16; PACK_LANES]; MAX_PACKED_GROUPS]);
 
@@ -161,6 +162,7 @@ struct Active {
 // `repr(C)`: the fields the sample path and the tick read come first, so that Thumb-2
 // reaches them with one load each (immediate offsets stop at 4 KiB); the image buffer and
 // the packed weights, read through one pointer each, come last (fw bench).
+#[derive(Clone)]
 #[repr(C)]
 pub struct Controller<B: CanBus, F, W> {
     counters: Counters,

@@ -335,7 +335,7 @@ impl<const CAP: usize, const WRITE: usize, const ERASE: usize> NorFlash
 pub const SIM_BUS_QUEUE: usize = 64;
 
 /// A scripted CAN bus.
-#[derive(Debug, Default)]
+#[derive(Clone, Debug, Default)]
 pub struct SimBus {
     /// Frames the controller will receive, in order.
     pub rx: Deque<RawFrame, SIM_BUS_QUEUE>,

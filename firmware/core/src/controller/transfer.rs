@@ -30,6 +30,7 @@ const _: () = assert!(STAGE_BYTES.is_multiple_of(BLOCK_BYTES));
 type Refusal = (AbortReason, u8, u32);
 
 /// The service: its state and when it last aborted.
+#[derive(Clone)]
 pub(super) struct Transfer {
     state: State,
     /// `NotInTransfer` is not repeated within an ack timeout of the last abort, so the
@@ -43,6 +44,7 @@ pub(super) struct Transfer {
 // No allocator to box the large variant in: the check's state lives here, and fw bench
 // counts it in the controller's RAM.
 #[allow(clippy::large_enum_variant)]
+#[derive(Clone)]
 enum State {
     Idle,
     Receiving(Receiving),
@@ -59,6 +61,7 @@ enum State {
     },
 }
 
+#[derive(Clone)]
 struct Receiving {
     slot: SlotId,
     /// The slot is erased up to (excluding) this flash offset, one unit per poll;
@@ -86,6 +89,7 @@ struct Receiving {
     resent: u32,
 }
 
+#[derive(Clone)]
 struct Verifying {
     slot: SlotId,
     size: u32,
