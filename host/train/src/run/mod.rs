@@ -83,8 +83,9 @@ pub struct Settings {
     /// [`TRAINING_PLACEMENTS`] + generation, the same for the whole generation), instead
     /// of at the nominal placement every generation.
     pub vary_placement: bool,
-    /// Placements (0 = nominal, 1.. jittered) over which the final candidates' held-out
-    /// environment-2 fitness is summed to choose the agent (the paper: one).
+    /// Placements over which the final candidates' held-out environment-2 fitness is
+    /// summed to choose the agent: the nominal one, then [`SELECTION_PLACEMENTS`] + 1,
+    /// + 2, … (the paper: one). Held out from `eval`'s placements as from training's.
     pub selection_placements: u32,
     /// Placements every training object is tried at by every individual, its fitness the
     /// mean over them: the nominal one (or [`Settings::vary_placement`]'s), then
@@ -133,6 +134,9 @@ pub const TRAINING_PLACEMENTS: u32 = 1_000_000;
 /// Where [`Settings::train_placements`]' fixed extra placements start (held out from
 /// `eval` and from [`TRAINING_PLACEMENTS`]' range alike).
 pub const FIXED_TRAINING_PLACEMENTS: u32 = 2_000_000;
+/// Where [`Settings::selection_placements`]' jittered placements start (apart from
+/// `eval`'s 0..N and both training ranges).
+pub const SELECTION_PLACEMENTS: u32 = 3_000_000;
 
 /// How much training a run gets: the paper's budget or a few minutes on two cores.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
@@ -327,7 +331,7 @@ impl Run {
             candidates.push(state.cma()?.mean().to_vec());
         }
         let mut heldout = vec![0.0; candidates.len()];
-        for placement in 0..state.settings.selection_placements.max(1) {
+        for placement in selection_placements(state.settings.selection_placements) {
             prepared.pool.place_objects(placement);
             for (sum, f) in heldout.iter_mut().zip(prepared.pool.heldout(&candidates)?) {
                 *sum += f;
@@ -407,10 +411,20 @@ impl Prepared {
     }
 }
 
+/// The placements of [`Settings::selection_placements`]: nominal, then its held-out range.
+pub fn selection_placements(count: u32) -> Vec<u32> {
+    nominal_then(SELECTION_PLACEMENTS, count)
+}
+
 /// The placements of [`Settings::train_placements`]: nominal, then the fixed extras.
 pub fn training_placements(count: u32) -> Vec<u32> {
+    nominal_then(FIXED_TRAINING_PLACEMENTS, count)
+}
+
+/// `count` placements (at least one): the nominal one, then `base` + 1, + 2, …
+fn nominal_then(base: u32, count: u32) -> Vec<u32> {
     std::iter::once(0)
-        .chain((1..count.max(1)).map(|k| FIXED_TRAINING_PLACEMENTS + k))
+        .chain((1..count.max(1)).map(|k| base + k))
         .collect()
 }
 
@@ -475,5 +489,19 @@ mod tests {
         assert_eq!(both.env1, nominal.env1);
         assert_eq!(both.total, both.env1 + both.env2.iter().sum::<f64>());
         assert_eq!(training_placements(3), [0, 2_000_001, 2_000_002]);
+    }
+
+    #[test]
+    fn selection_placements_are_held_out_from_eval_and_training() {
+        assert_eq!(selection_placements(1), [0]);
+        let chosen = selection_placements(4);
+        assert_eq!(chosen, [0, 3_000_001, 3_000_002, 3_000_003]);
+        let training = training_placements(4);
+        // Beyond the nominal one, none is an `eval --positions 1000` placement, a fixed
+        // training one or one of the first million varied ones.
+        for p in &chosen[1..] {
+            assert!(*p >= 1000 && !training.contains(p));
+            assert!(!(TRAINING_PLACEMENTS..TRAINING_PLACEMENTS + 1_000_000).contains(p));
+        }
     }
 }
