@@ -14,7 +14,7 @@ use myogrip_shared::network::Wiring;
 use myogrip_train::cmaes::Variant;
 use myogrip_train::run::outputs::parse_calibration;
 use myogrip_train::run::{
-    Ending, LogRow, MODEL_FILE, Progress, Run, SUMMARY_FILE, Scale, Settings,
+    Ending, LogRow, MODEL_FILE, Progress, Resume, Run, SUMMARY_FILE, Scale, Settings,
 };
 use myogrip_world::emg_data::args::EmgArgs;
 
@@ -71,8 +71,9 @@ pub struct TrainArgs {
     /// a value).
     #[arg(long, value_enum, num_args = 0..=1, default_missing_value = "on")]
     pub vary_placement: Option<OnOff>,
-    /// Choose the agent by its held-out fitness summed over this many placements (0 =
-    /// nominal, then jittered; default 1).
+    /// Choose the agent by its held-out fitness summed over this many placements (the
+    /// nominal one, then jittered ones neither training nor `eval` uses; default 1). With
+    /// --resume on a finished run: choose its agent again this way.
     #[arg(long, value_parser = clap::value_parser!(u32).range(1..=100))]
     pub selection_placements: Option<u32>,
     /// Try every training object at this many placements per individual (nominal, then
@@ -89,7 +90,7 @@ pub struct TrainArgs {
     #[arg(long, required_unless_present = "resume")]
     pub out: Option<PathBuf>,
     /// Continue the run in DIR from its checkpoint (its settings; --generations may raise
-    /// the total).
+    /// the total, --selection-placements changes how the agent is chosen).
     #[arg(long, value_name = "DIR", conflicts_with = "out")]
     pub resume: Option<PathBuf>,
     /// No progress bar (one line per generation instead).
@@ -232,7 +233,11 @@ pub fn run(args: &TrainArgs) -> anyhow::Result<()> {
             threads: args.threads,
             stop: stop.clone(),
         };
-        (dir.clone(), run.resume(args.generations, &mut progress)?)
+        let changes = Resume {
+            generations: args.generations,
+            selection_placements: args.selection_placements,
+        };
+        (dir.clone(), run.resume(changes, &mut progress)?)
     } else {
         let dir = args
             .out

@@ -6,8 +6,8 @@ use std::sync::atomic::AtomicBool;
 
 use myogrip_shared::text::csv::Rows;
 use myogrip_train::run::{
-    CHECKPOINT_FILE, Ending, LOG_FILE, MODEL_FILE, PLOT_FILE, Quiet, Run, SUMMARY_FILE, Settings,
-    TrainState,
+    CHECKPOINT_FILE, Ending, LOG_FILE, MODEL_FILE, PLOT_FILE, Quiet, Resume, Run, SUMMARY_FILE,
+    Settings, TrainState,
 };
 use myogrip_world::emg_data::Participant;
 use myogrip_world::emg_data::source::EmgSource;
@@ -81,7 +81,7 @@ fn a_resumed_run_continues_bit_for_bit_and_the_log_has_one_row_per_generation() 
         stop: Arc::new(AtomicBool::new(true)),
     };
     assert_eq!(
-        stopped.resume(Some(3), &mut Quiet).unwrap(),
+        stopped.resume(Resume::generations(3), &mut Quiet).unwrap(),
         Ending::Interrupted
     );
     // …and resuming for real finishes the third generation.
@@ -90,7 +90,10 @@ fn a_resumed_run_continues_bit_for_bit_and_the_log_has_one_row_per_generation() 
         threads: 1,
         stop: Arc::new(AtomicBool::new(false)),
     };
-    assert_eq!(run.resume(Some(3), &mut Quiet).unwrap(), Ending::Finished);
+    assert_eq!(
+        run.resume(Resume::generations(3), &mut Quiet).unwrap(),
+        Ending::Finished
+    );
     assert_eq!(
         std::fs::read(whole.join(MODEL_FILE)).unwrap(),
         std::fs::read(split.join(MODEL_FILE)).unwrap()
@@ -131,5 +134,44 @@ fn a_directory_with_a_run_is_not_overwritten_and_bad_checkpoints_are_named() {
     std::fs::write(&cp, b"not a checkpoint").unwrap();
     let err = format!("{:#}", TrainState::read(&cp).unwrap_err());
     assert!(err.contains("not a myogrip training checkpoint"), "{err}");
+    let _ = std::fs::remove_dir_all(dir);
+}
+
+#[test]
+fn a_finished_run_chooses_its_agent_again_on_more_placements_without_training() {
+    let dir = tmp("reselect");
+    train(&dir, tiny(1), 2);
+    let first = std::fs::read(dir.join(MODEL_FILE)).unwrap();
+    let rows = TrainState::read(&dir.join(CHECKPOINT_FILE)).unwrap().rows;
+    let run = Run {
+        dir: dir.clone(),
+        threads: 2,
+        stop: Arc::new(AtomicBool::new(false)),
+    };
+    let summary = |d: &Path| -> serde_json::Value {
+        serde_json::from_slice(&std::fs::read(d.join(SUMMARY_FILE)).unwrap()).unwrap()
+    };
+    let wider = Resume {
+        selection_placements: Some(3),
+        ..Resume::default()
+    };
+    assert_eq!(run.resume(wider, &mut Quiet).unwrap(), Ending::Finished);
+    let s = summary(&dir);
+    assert_eq!(s["selection_placements"], 3);
+    // No generation was added; the agent's score now sums three placements.
+    assert_eq!(
+        TrainState::read(&dir.join(CHECKPOINT_FILE)).unwrap().rows,
+        rows
+    );
+    let heldout = |s: &serde_json::Value| s["agent_heldout_env2_fitness"].as_f64().unwrap();
+    let one = Resume {
+        selection_placements: Some(1),
+        ..Resume::default()
+    };
+    run.resume(one, &mut Quiet).unwrap();
+    assert_eq!(std::fs::read(dir.join(MODEL_FILE)).unwrap(), first);
+    let s1 = summary(&dir);
+    assert_eq!(s1["selection_placements"], 1);
+    assert_ne!(heldout(&s), heldout(&s1));
     let _ = std::fs::remove_dir_all(dir);
 }

@@ -10,7 +10,8 @@ use anyhow::{Context, bail};
 
 use super::config::{AgentId, Config, NOTES_FILE};
 use crate::run::{
-    CHECKPOINT_FILE, Ending as RunEnding, LogRow, MODEL_FILE, Progress, Run, Settings, TrainState,
+    CHECKPOINT_FILE, Ending as RunEnding, LogRow, MODEL_FILE, Progress, Resume, Run, Settings,
+    TrainState,
 };
 
 /// How an agent's model came to be.
@@ -50,9 +51,9 @@ pub(super) fn train_agent(
     let started = Instant::now();
     let (ending, generation) = match state {
         Some(state) => {
-            let generations = Some(settings.generations);
             let done = state.rows.len() as u64;
-            (run.resume(generations, &mut notes)?, Some(done))
+            let resume = Resume::generations(settings.generations);
+            (run.resume(resume, &mut notes)?, Some(done))
         }
         None => (run.start(settings, &mut notes)?, None),
     };

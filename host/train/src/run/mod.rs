@@ -238,19 +238,37 @@ impl Run {
         self.go(state, &prepared, progress)
     }
 
-    /// Continues the run in `dir` from its checkpoint; `generations` raises the total.
-    pub fn resume(
-        &self,
-        generations: Option<u64>,
-        progress: &mut dyn Progress,
-    ) -> anyhow::Result<Ending> {
+    /// Continues the run in `dir` from its checkpoint with `changes`. A finished run that
+    /// gets no more generations only chooses its agent again.
+    pub fn resume(&self, changes: Resume, progress: &mut dyn Progress) -> anyhow::Result<Ending> {
         let mut state = TrainState::read(&self.dir.join(CHECKPOINT_FILE))?;
-        if let Some(g) = generations {
+        if let Some(g) = changes.generations {
             state.settings.generations = g;
+        }
+        if let Some(n) = changes.selection_placements {
+            state.settings.selection_placements = n;
         }
         outputs::truncate_log(&self.dir.join(LOG_FILE), state.rows.len())?;
         let prepared = Prepared::new(&state.settings, self.threads)?;
         self.go(state, &prepared, progress)
+    }
+
+    /// The run's last evaluated population (the agent's candidates, in population order)
+    /// as model files, exactly as [`Run`] would write each one: for studying how the
+    /// agent's choice could go (`examples/population.rs`).
+    pub fn population_models(&self) -> anyhow::Result<Vec<Vec<u8>>> {
+        let state = TrainState::read(&self.dir.join(CHECKPOINT_FILE))?;
+        let prepared = Prepared::new(&state.settings, self.threads)?;
+        let params = prepared.pool.emg().params;
+        let topology = prepared.pool.topology();
+        state
+            .last_population
+            .iter()
+            .map(|x| {
+                let weights = weights_f32(&prepared.encoding.decode(x));
+                encode_model_in(params, topology, &weights, state.settings.time_base)
+            })
+            .collect()
     }
 
     fn go(
@@ -358,6 +376,24 @@ impl Run {
             serde_json::to_string_pretty(&summary)?.as_bytes(),
         )?;
         Ok(())
+    }
+}
+
+/// What resuming a run may change; the rest of its settings are the checkpoint's.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Resume {
+    /// A new total (only more than done so far trains more).
+    pub generations: Option<u64>,
+    /// [`Settings::selection_placements`] for the agent's choice at the end.
+    pub selection_placements: Option<u32>,
+}
+
+impl Resume {
+    pub fn generations(generations: u64) -> Resume {
+        Resume {
+            generations: Some(generations),
+            ..Resume::default()
+        }
     }
 }
 
