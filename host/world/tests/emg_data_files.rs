@@ -3,11 +3,14 @@
 //! the length needed).
 use std::path::{Path, PathBuf};
 
-use myogrip_shared::emg::{CalibrationStatistic, FeatureParams, tick_sample_index};
+use myogrip_shared::emg::{CalibrationStatistic, FeatureParams, PAPER_EMGMAX, tick_sample_index};
 use myogrip_shared::model::TimeBase;
 use myogrip_shared::units::MilliHertz;
 use myogrip_world::emg_data::files::load_recording;
 use myogrip_world::emg_data::{Dataset, EmgInputs, Motion, MotionBlock, Sequence, Unit, prepare};
+
+/// The ramps of [`write_csv`] reach 10 000 counts: a 16-bit ADC's full scale.
+const FULL_SCALE: u16 = i16::MAX as u16;
 
 /// A fresh directory per test under the system temp dir.
 fn scratch(name: &str) -> PathBuf {
@@ -47,6 +50,7 @@ fn files_alternate_from_grasp_and_channels_are_selected() {
         std::slice::from_ref(&o1),
         1000.0,
         Some(&channels),
+        FULL_SCALE,
     )
     .unwrap();
     assert_eq!(rec.channels, 2);
@@ -79,7 +83,7 @@ fn bad_files_are_refused_with_where_and_why() {
     let o = write_csv(&dir, "o.csv", 20, 0);
     let frac = dir.join("frac.csv");
     std::fs::write(&frac, "a\n1\n2.5\n").unwrap();
-    let err = load_recording(std::slice::from_ref(&g), &[frac], 1000.0, None)
+    let err = load_recording(std::slice::from_ref(&g), &[frac], 1000.0, None, FULL_SCALE)
         .unwrap_err()
         .to_string();
     assert!(
@@ -88,17 +92,43 @@ fn bad_files_are_refused_with_where_and_why() {
     );
     let big = dir.join("big.csv");
     std::fs::write(&big, "40000\n").unwrap();
-    let err = load_recording(std::slice::from_ref(&g), &[big], 1000.0, None)
+    let err = load_recording(std::slice::from_ref(&g), &[big], 1000.0, None, FULL_SCALE)
         .unwrap_err()
         .to_string();
     assert!(err.contains("is 40000, not an integer ADC count"), "{err}");
+    // An 8-bit armband's file read with the 8-bit full scale: 129 cannot be a count.
+    let quiet = dir.join("quiet.csv");
+    std::fs::write(&quiet, "a\n-128\n127\n128\n").unwrap();
+    let loud = dir.join("loud.csv");
+    std::fs::write(&loud, "a\n-128\n127\n129\n").unwrap();
+    let err = load_recording(
+        std::slice::from_ref(&quiet),
+        std::slice::from_ref(&loud),
+        1000.0,
+        None,
+        128,
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(
+        err.contains("loud.csv: sample 3 of channel a is 129, beyond the full scale ±128"),
+        "{err}"
+    );
+    // The paper's 14-bit full scale, the default, takes it.
+    assert!(load_recording(&[quiet], &[loud], 1000.0, None, PAPER_EMGMAX).is_ok());
     let narrow = dir.join("narrow.csv");
     std::fs::write(&narrow, "5\n6\n").unwrap();
-    let err = load_recording(std::slice::from_ref(&g), &[narrow], 1000.0, None)
-        .unwrap_err()
-        .to_string();
+    let err = load_recording(
+        std::slice::from_ref(&g),
+        &[narrow],
+        1000.0,
+        None,
+        FULL_SCALE,
+    )
+    .unwrap_err()
+    .to_string();
     assert!(err.contains("1 channels, the first file has 4"), "{err}");
-    let err = load_recording(&[], std::slice::from_ref(&o), 1000.0, None)
+    let err = load_recording(&[], std::slice::from_ref(&o), 1000.0, None, FULL_SCALE)
         .unwrap_err()
         .to_string();
     assert!(err.contains("at least one --grasp file"), "{err}");
@@ -112,7 +142,7 @@ fn short_recordings_are_cycled_with_a_note_in_both_time_bases() {
     let g = write_csv(&dir, "g.csv", 1000, 0);
     let o = write_csv(&dir, "o.csv", 600, 0);
     let channels = select(&["flexor", "extensor"]);
-    let rec = load_recording(&[g], &[o], 1000.0, Some(&channels)).unwrap();
+    let rec = load_recording(&[g], &[o], 1000.0, Some(&channels), FULL_SCALE).unwrap();
     assert_eq!(
         rec.blocks,
         [
@@ -130,6 +160,7 @@ fn short_recordings_are_cycled_with_a_note_in_both_time_bases() {
     );
     let mut base = FeatureParams::paper_default(2);
     base.rate = MilliHertz::new(1_000_000);
+    base.emgmax = rec.full_scale;
     // Paper base: dataset 1 holds 100 grasp and 60 open windows; sequence 2 reads 750 and 450.
     let paper = prepare(
         &rec,
@@ -193,7 +224,7 @@ fn a_motion_without_two_whole_windows_is_an_error_naming_the_length() {
     let dir = scratch("tiny");
     let g = write_csv(&dir, "g.csv", 9, 0);
     let o = write_csv(&dir, "o.csv", 100, 0);
-    let rec = load_recording(&[g], &[o], 2667.683, Some(&select(&["0"]))).unwrap();
+    let rec = load_recording(&[g], &[o], 2667.683, Some(&select(&["0"])), PAPER_EMGMAX).unwrap();
     let err = prepare(
         &rec,
         &FeatureParams::paper_default(1),

@@ -1,7 +1,8 @@
 //! The paper's data layout (docs/method.md §6.3): segments, the dataset split, order within a
 //! motion, both time bases, cycling notes, calibration and the synthetic participants.
 use myogrip_shared::emg::{
-    CalibrationStatistic, FeatureExtractor, FeatureParams, MAX_CHANNELS, tick_sample_index,
+    CalibrationStatistic, FeatureExtractor, FeatureParams, MAX_CHANNELS, PAPER_EMGMAX,
+    tick_sample_index,
 };
 use myogrip_shared::model::TimeBase;
 use myogrip_shared::units::MilliHertz;
@@ -75,6 +76,7 @@ fn indexed_recording() -> EmgRecording {
             .collect(),
         blocks,
         source: "indexed".into(),
+        full_scale: PAPER_EMGMAX,
     }
 }
 
@@ -129,6 +131,7 @@ fn uneven_blocks_split_on_whole_windows() {
             },
         ],
         source: "uneven".into(),
+        full_scale: PAPER_EMGMAX,
     };
     let spans = |d, m| -> Vec<(usize, usize)> {
         dataset_ranges(&rec, 5, d, m)

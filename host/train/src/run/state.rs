@@ -10,7 +10,7 @@ use super::{LogRow, Settings, cma_config, write_atomic};
 use crate::cmaes::{Cma, CmaCheckpoint};
 
 /// Bumped whenever the layout changes; an older checkpoint is refused by name.
-pub const TRAIN_STATE_VERSION: u32 = 3;
+pub const TRAIN_STATE_VERSION: u32 = 4;
 const MAGIC: &[u8; 8] = b"MYOGTRN\0";
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]

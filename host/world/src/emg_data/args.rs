@@ -4,6 +4,7 @@ use std::path::PathBuf;
 
 use anyhow::bail;
 use clap::Args;
+use myogrip_shared::emg::PAPER_EMGMAX;
 
 use crate::emg_data::Participant;
 use crate::emg_data::files::rate_from_hz;
@@ -29,6 +30,11 @@ pub struct EmgArgs {
     /// Seed of the synthetic participant's EMG (the "recording"; not the training seed).
     #[arg(long, default_value_t = DEFAULT_EMG_SEED)]
     pub emg_seed: u64,
+    /// Full scale of the recordings' ADC in their counts (Eq. 23's emgmax; the paper's
+    /// 14-bit ADC: 8192, an 8-bit armband: 128); a model keeps it, and the firmware
+    /// refuses one that does not match its ADC.
+    #[arg(long, default_value_t = PAPER_EMGMAX, value_parser = clap::value_parser!(u16).range(1..))]
+    pub full_scale: u16,
 }
 
 impl EmgArgs {
@@ -41,6 +47,7 @@ impl EmgArgs {
                 open: self.open.clone(),
                 rate: rate_from_hz(self.rate)?,
                 channels: self.channels.clone(),
+                full_scale: self.full_scale,
             }),
             None => bail!("give --participant A..F or --grasp FILE… --open FILE…"),
         }

@@ -28,6 +28,7 @@ pub fn load_recording(
     open: &[PathBuf],
     rate_hz: f64,
     channels: Option<&[String]>,
+    full_scale: u16,
 ) -> anyhow::Result<EmgRecording> {
     if grasp.is_empty() || open.is_empty() {
         bail!("a recording needs at least one --grasp file and one --open file");
@@ -48,9 +49,10 @@ pub fn load_recording(
         samples: Vec::new(),
         blocks: Vec::new(),
         source: describe(grasp, open),
+        full_scale,
     };
     for (motion, path) in order {
-        let rows = read_block(path, channels)?;
+        let rows = read_block(path, channels, full_scale)?;
         let width = rows.width;
         if recording.channels == 0 {
             recording.channels = width;
@@ -77,7 +79,7 @@ struct Block {
     samples: Vec<[i16; MAX_CHANNELS]>,
 }
 
-fn read_block(path: &Path, channels: Option<&[String]>) -> anyhow::Result<Block> {
+fn read_block(path: &Path, channels: Option<&[String]>, full_scale: u16) -> anyhow::Result<Block> {
     let text =
         std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
     let recording = parse_csv(&text, path, channels)?;
@@ -96,6 +98,15 @@ fn read_block(path: &Path, channels: Option<&[String]>) -> anyhow::Result<Block>
                 bail!(
                     "{}: sample {} of channel {} is {x}, not an integer ADC count in the i16 \
                      range",
+                    path.display(),
+                    n + 1,
+                    recording.names[c]
+                );
+            }
+            if x.abs() > f32::from(full_scale) {
+                bail!(
+                    "{}: sample {} of channel {} is {x}, beyond the full scale ±{full_scale} \
+                     (--full-scale: the ADC's full scale in the file's counts)",
                     path.display(),
                     n + 1,
                     recording.names[c]

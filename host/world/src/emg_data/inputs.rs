@@ -265,6 +265,14 @@ fn check_compatible(recording: &EmgRecording, params: &FeatureParams) -> anyhow:
             params.channels
         );
     }
+    if params.emgmax != recording.full_scale {
+        bail!(
+            "{}: full scale ±{} (--full-scale), the feature parameters are for ±{}",
+            recording.source,
+            recording.full_scale,
+            params.emgmax
+        );
+    }
     if params.rate != recording.rate {
         bail!(
             "{}: recorded at {} Hz, the feature parameters are for {} Hz",

@@ -153,6 +153,9 @@ pub struct EmgRecording {
     pub blocks: Vec<MotionBlock>,
     /// Where the data came from, for messages ("synthetic participant A, seed 1").
     pub source: String,
+    /// The ADC's full scale, |count|: Eq. 23's `emgmax` for a model trained on it (8192
+    /// for the paper's 14-bit ADC, 128 for an 8-bit armband).
+    pub full_scale: u16,
 }
 
 impl EmgRecording {

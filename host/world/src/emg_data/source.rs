@@ -29,6 +29,8 @@ pub enum EmgSource {
         #[serde(rename = "rate_mhz")]
         rate: MilliHertz,
         channels: Option<Vec<String>>,
+        /// The ADC's full scale in the files' counts ([`EmgRecording::full_scale`]).
+        full_scale: u16,
     },
 }
 
@@ -52,7 +54,8 @@ impl EmgSource {
                 open,
                 rate,
                 channels,
-            } => load_recording(grasp, open, rate.hz(), channels.as_deref())
+                full_scale,
+            } => load_recording(grasp, open, rate.hz(), channels.as_deref(), *full_scale)
                 .context("loading the --grasp/--open recordings")?,
         };
         rec.validate()?;
@@ -77,6 +80,7 @@ impl EmgSource {
 pub fn base_params(rec: &EmgRecording) -> FeatureParams {
     FeatureParams {
         rate: rec.rate,
+        emgmax: rec.full_scale,
         ..FeatureParams::paper_default(rec.channels)
     }
 }

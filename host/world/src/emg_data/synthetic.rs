@@ -43,7 +43,7 @@
 use std::f64::consts::TAU;
 
 use anyhow::bail;
-use myogrip_shared::emg::{MAX_CHANNELS, PAPER_RATE, PAPER_TEMG};
+use myogrip_shared::emg::{MAX_CHANNELS, PAPER_EMGMAX, PAPER_RATE, PAPER_TEMG};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, StandardNormal, StandardUniform};
@@ -272,6 +272,7 @@ pub fn recording_with(
             "synthetic participant {}, seed {seed}",
             participant.letter()
         ),
+        full_scale: PAPER_EMGMAX,
     }
 }
 
