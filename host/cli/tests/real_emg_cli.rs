@@ -97,3 +97,21 @@ fn a_model_trained_on_an_armband_keeps_its_rate_channels_and_full_scale() {
     );
     let _ = std::fs::remove_dir_all(dir);
 }
+
+/// tests/data/agent-myo.myogrip: the recipe's quick agent for the LibEMG user, trained on
+/// repetitions 0–1 (tests/data/README.md). On repetition 2, which neither its training nor
+/// its choice saw, it picks up and releases both objects at ≥ 8 of 10 placements.
+#[test]
+fn the_shipped_armband_agent_succeeds_on_a_repetition_it_never_saw() {
+    let model = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../tests/data/agent-myo.myogrip");
+    let mut eval: Vec<std::ffi::OsString> = vec!["eval".into(), "--model".into(), model.into()];
+    eval.extend(recording(&[2]));
+    for a in ["--full-scale", "128", "--positions", "10", "--json"] {
+        eval.push(a.into());
+    }
+    let report: serde_json::Value = serde_json::from_str(&ok(&run(&os(&eval)))).unwrap();
+    for o in report["objects"].as_array().unwrap() {
+        let succeeded = o["positions_succeeded"].as_u64().unwrap();
+        assert!(succeeded >= 8, "{}: {succeeded} of 10", o["name"]);
+    }
+}
