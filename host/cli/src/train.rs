@@ -77,7 +77,7 @@ pub struct TrainArgs {
     #[arg(long, value_parser = clap::value_parser!(u32).range(1..=100))]
     pub selection_placements: Option<u32>,
     /// Try every training object at this many placements per individual (nominal, then
-    /// fixed jittered ones; its fitness the mean; default 1).
+    /// fixed jittered ones; its fitness the mean; the recipe's default 2, the paper 1).
     #[arg(long, value_parser = clap::value_parser!(u32).range(1..=16))]
     pub train_placements: Option<u32>,
     /// Scale of the EMG-input weights in CMA-ES's coordinates (docs/training.md).

@@ -165,12 +165,14 @@ pub const QUICK_GENERATIONS: u64 = 80;
 
 /// The recipe's choices beyond the paper, at both scales (docs/training.md, "The recipe";
 /// the runs behind them are in docs/lab-notes/): the 95th percentile of the training
-/// dataset's iEMG frames calibrates `iemgmax` instead of the loudest frame, and
+/// dataset's iEMG frames calibrates `iemgmax` instead of the loudest frame;
 /// environment 1 has no floor under the hand, so its touch inputs carry no signal that
-/// the pickups do not have.
+/// the pickups do not have; and every individual tries each training object at two
+/// placements, so that a grasp that holds the object at one spot only does not win.
 pub const RECIPE_CALIBRATION: CalibrationStatistic =
     CalibrationStatistic::Percentile { per_mille: 950 };
 pub const RECIPE_ENV1_FLOOR: bool = false;
+pub const RECIPE_TRAIN_PLACEMENTS: u32 = 2;
 
 impl Settings {
     /// The recipe at `scale` for `emg`: what `myogrip train` and `myogrip reproduce` run
@@ -179,6 +181,7 @@ impl Settings {
         let mut s = Settings::paper(emg, channels);
         s.calibration = RECIPE_CALIBRATION;
         s.env1_floor = RECIPE_ENV1_FLOOR;
+        s.train_placements = RECIPE_TRAIN_PLACEMENTS;
         if scale == Scale::Quick {
             s.population = QUICK_POPULATION;
             s.generations = QUICK_GENERATIONS;
