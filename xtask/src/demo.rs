@@ -87,8 +87,8 @@ pub fn run() -> Result<()> {
     let t = Instant::now();
     println!(
         "\ndemo 2/4: a controller trained from scratch in the rapier hand (participant A, \
-         `--preset quick`: the paper's 30-neuron network, 24 x 80 CMA-ES evaluations per \
-         environment pair, about 3 minutes on 2 cores)"
+         `--preset quick`: the paper's 30-neuron network, 24 x 80 CMA-ES evaluations, each \
+         object at two placements, about 4 minutes on 2 cores)"
     );
     let run = root.join(TRAIN_DIR);
     if run.exists() {
