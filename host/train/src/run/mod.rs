@@ -262,15 +262,10 @@ impl Run {
     pub fn population_models(&self) -> anyhow::Result<Vec<Vec<u8>>> {
         let state = TrainState::read(&self.dir.join(CHECKPOINT_FILE))?;
         let prepared = Prepared::new(&state.settings, self.threads)?;
-        let params = prepared.pool.emg().params;
-        let topology = prepared.pool.topology();
         state
             .last_population
             .iter()
-            .map(|x| {
-                let weights = weights_f32(&prepared.encoding.decode(x));
-                encode_model_in(params, topology, &weights, state.settings.time_base)
-            })
+            .map(|x| prepared.model_file(x, state.settings.time_base))
             .collect()
     }
 
@@ -367,10 +362,7 @@ impl Run {
                 _ => Some((i, f)),
             })
             .context("empty population")?;
-        let weights = weights_f32(&prepared.encoding.decode(&candidates[index]));
-        let params = prepared.pool.emg().params;
-        let topology = prepared.pool.topology();
-        let bytes = encode_model_in(params, topology, &weights, state.settings.time_base)?;
+        let bytes = prepared.model_file(&candidates[index], state.settings.time_base)?;
         write_atomic(&self.dir.join(MODEL_FILE), &bytes)?;
         let threads = prepared.pool.threads();
         let summary = Summary::new(state, index, heldout_fitness, &bytes, threads, stop_reason);
@@ -407,6 +399,17 @@ struct Prepared {
 }
 
 impl Prepared {
+    /// The model file of the individual `x` (CMA-ES coordinates), quantised as evaluated.
+    fn model_file(&self, x: &[f64], time_base: TimeBase) -> anyhow::Result<Vec<u8>> {
+        let weights = weights_f32(&self.encoding.decode(x));
+        encode_model_in(
+            self.pool.emg().params,
+            self.pool.topology(),
+            &weights,
+            time_base,
+        )
+    }
+
     fn new(settings: &Settings, threads: usize) -> anyhow::Result<Prepared> {
         let rec = settings.emg.load()?;
         let base = source::base_params(&rec);
