@@ -110,7 +110,12 @@ fn panic(_: &core::panic::PanicInfo) -> ! {
     semihosting::process::exit(2)
 }
 
+/// Prints where and why it faulted (the stacked PC and the fault status registers: CFSR
+/// bit 16 is UNDEFINSTR, HFSR bit 30 FORCED, a UsageFault escalated since it is not
+/// enabled), so that a candidate's fault names its instruction.
 #[cortex_m_rt::exception]
-unsafe fn HardFault(_: &cortex_m_rt::ExceptionFrame) -> ! {
+unsafe fn HardFault(frame: &cortex_m_rt::ExceptionFrame) -> ! {
+    let scb = unsafe { &*cortex_m::peripheral::SCB::PTR };
+    println!("HardFault pc {:#010x} cfsr {:#010x} hfsr {:#010x}", frame.pc(), scb.cfsr.read(), scb.hfsr.read());
     semihosting::process::exit(3)
 }
