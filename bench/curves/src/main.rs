@@ -55,7 +55,8 @@ fn verify(message: &[u8]) -> bool {
     #[cfg(feature = "p256")]
     {
         use p256::ecdsa::signature::Verifier as _;
-        let Ok(pk) = p256::ecdsa::VerifyingKey::from_sec1_bytes(core::hint::black_box(P_PUB)) else {
+        let Ok(pk) = p256::ecdsa::VerifyingKey::from_sec1_bytes(core::hint::black_box(P_PUB))
+        else {
             return false;
         };
         let Ok(sig) = p256::ecdsa::Signature::from_slice(core::hint::black_box(P_SIG)) else {
@@ -101,7 +102,12 @@ fn main() -> ! {
     tampered[100] ^= 1;
     let bad = verify(&tampered);
     let ticks = t0.wrapping_sub(t1) & 0x00FF_FFFF;
-    println!("verify instructions {} good {} tampered {}", u64::from(ticks) * 40, good, bad);
+    println!(
+        "verify instructions {} good {} tampered {}",
+        u64::from(ticks) * 40,
+        good,
+        bad
+    );
     semihosting::process::exit(if good && !bad { 0 } else { 1 })
 }
 
@@ -116,6 +122,11 @@ fn panic(_: &core::panic::PanicInfo) -> ! {
 #[cortex_m_rt::exception]
 unsafe fn HardFault(frame: &cortex_m_rt::ExceptionFrame) -> ! {
     let scb = unsafe { &*cortex_m::peripheral::SCB::PTR };
-    println!("HardFault pc {:#010x} cfsr {:#010x} hfsr {:#010x}", frame.pc(), scb.cfsr.read(), scb.hfsr.read());
+    println!(
+        "HardFault pc {:#010x} cfsr {:#010x} hfsr {:#010x}",
+        frame.pc(),
+        scb.cfsr.read(),
+        scb.hfsr.read()
+    );
     semihosting::process::exit(3)
 }
