@@ -73,12 +73,16 @@ pub fn episode(
         events: None,
     };
     let ctrl_thread = std::thread::spawn(move || controller::run(ctrl_link, opts));
+    // The controller first: when it stops early (a refused model: unsigned, another key,
+    // an old format) its error is the answer, while the hand would wait out `wall` for
+    // frames that never come (its thread is left to do so).
+    ctrl_thread
+        .join()
+        .map_err(|_| anyhow!("the controller thread panicked"))?
+        .context("the controller stopped")?;
     let traces = hand_thread
         .join()
         .map_err(|_| anyhow!("the hand thread panicked"))??;
-    ctrl_thread
-        .join()
-        .map_err(|_| anyhow!("the controller thread panicked"))??;
     traces
         .into_iter()
         .next()

@@ -83,3 +83,24 @@ fn the_sil_episode_is_the_trainers_bit_for_bit() {
             .any(|s| s.targets_centideg.iter().any(|&t| t != 0))
     );
 }
+
+#[test]
+fn a_refused_model_ends_the_episode_at_once_with_the_reason() {
+    let rec = recording();
+    let base = myogrip_world::emg_data::source::base_params(&rec);
+    let params = calibrate(&rec, &base, Dataset::One, CalibrationStatistic::Max).unwrap();
+    let unsigned = myogrip_world::model_file::random_model(params, 7).unwrap();
+    let hand = HandOptions {
+        object: Some("Cuboid0".to_owned()),
+        steps: STEPS,
+        ..HandOptions::default()
+    };
+    let t0 = std::time::Instant::now();
+    let wall = Duration::from_secs(120);
+    let err = memory_loop::episode(&unsigned, &rec, Dataset::One, hand, wall).unwrap_err();
+    let text = format!("{err:#}");
+    assert!(text.contains("refused"), "{text}");
+    assert!(text.contains("Unsigned"), "{text}");
+    // It did not wait out the hand's wall time.
+    assert!(t0.elapsed() < wall / 2, "took {:?}", t0.elapsed());
+}
