@@ -80,6 +80,11 @@ pub struct TrainArgs {
     /// fixed jittered ones; its fitness the mean; the recipe's default 2, the paper 1).
     #[arg(long, value_parser = clap::value_parser!(u32).range(1..=16))]
     pub train_placements: Option<u32>,
+    /// Lose this percentage of the joint-target frames in every training pickup (in 0.1 %
+    /// steps; each pickup its own fixed pattern), as the SIL's frame-loss test does on the
+    /// bus (the paper: 0).
+    #[arg(long, value_name = "PERCENT", value_parser = parse_loss_per_mille)]
+    pub train_target_loss: Option<u16>,
     /// Scale of the EMG-input weights in CMA-ES's coordinates (docs/training.md).
     #[arg(long)]
     pub emg_weight_scale: Option<f64>,
@@ -180,6 +185,9 @@ pub fn settings(args: &TrainArgs) -> anyhow::Result<Settings> {
     if let Some(n) = args.train_placements {
         s.train_placements = n;
     }
+    if let Some(l) = args.train_target_loss {
+        s.train_target_loss_per_mille = l;
+    }
     if let Some(f) = args.env1_floor {
         s.env1_floor = f.is_on();
     }
@@ -193,6 +201,20 @@ pub fn settings(args: &TrainArgs) -> anyhow::Result<Settings> {
         bail!("--population {}: CMA-ES needs at least 2", s.population);
     }
     Ok(s)
+}
+
+/// `--train-target-loss PERCENT`: per mille, refusing what 0.1 % steps cannot say.
+fn parse_loss_per_mille(text: &str) -> Result<u16, String> {
+    let percent: f64 = text
+        .parse()
+        .map_err(|_| format!("`{text}` is not a percentage"))?;
+    let per_mille = percent * 10.0;
+    if !(0.0..1000.0).contains(&per_mille) || (per_mille - per_mille.round()).abs() > 1e-9 {
+        return Err(format!(
+            "{text} %: give a loss in [0, 100) in steps of 0.1 %"
+        ));
+    }
+    Ok(per_mille.round() as u16)
 }
 
 /// `--wiring NAME`.
@@ -424,5 +446,25 @@ mod tests {
             ..f
         };
         assert_eq!(c.settings(a).generations, 250);
+    }
+    #[test]
+    fn the_training_target_loss_is_a_percentage_in_tenths() {
+        let parse = |v: &str| {
+            let flag = format!("--train-target-loss={v}");
+            Train::try_parse_from(["train", "--participant", "A", "--out", "x", &flag])
+                .map(|t| settings(&t.args).unwrap().train_target_loss_per_mille)
+        };
+        assert_eq!(parse("5").unwrap(), 50);
+        assert_eq!(parse("0.1").unwrap(), 1);
+        assert_eq!(parse("0").unwrap(), 0);
+        for bad in ["5.05", "100", "-1", "five"] {
+            let err = parse(bad).unwrap_err().to_string();
+            assert!(err.contains("--train-target-loss"), "{bad}: {err}");
+        }
+        let plain = Train::try_parse_from(["train", "--participant", "A", "--out", "x"]).unwrap();
+        assert_eq!(
+            settings(&plain.args).unwrap().train_target_loss_per_mille,
+            0
+        );
     }
 }

@@ -91,6 +91,10 @@ pub struct Settings {
     /// mean over them: the nominal one (or [`Settings::vary_placement`]'s), then
     /// [`FIXED_TRAINING_PLACEMENTS`] + 1, + 2, … (the paper: one).
     pub train_placements: u32,
+    /// Joint-target frames lost per thousand in every training pickup (and in choosing the
+    /// agent), each pickup with its own fixed pattern: the SIL's frame-loss test in training
+    /// (the paper: none; `myogrip_world::target_loss`).
+    pub train_target_loss_per_mille: u16,
     /// The scale of the EMG-input weights in CMA-ES's coordinates (1 = the paper's
     /// isotropic start; see [`encoding`]).
     pub emg_weight_scale: f64,
@@ -123,6 +127,7 @@ impl Settings {
             vary_placement: false,
             selection_placements: 1,
             train_placements: 1,
+            train_target_loss_per_mille: 0,
             emg_weight_scale: 1.0,
         }
     }
@@ -446,7 +451,11 @@ impl Prepared {
             encoding.clone(),
             emg,
             (&cfg, &env1),
-            (&training, &training_placements(settings.train_placements)),
+            (
+                &training,
+                &training_placements(settings.train_placements),
+                settings.train_target_loss_per_mille,
+            ),
             threads,
         )?;
         Ok(Prepared { pool, encoding })
@@ -531,6 +540,39 @@ mod tests {
         assert_eq!(both.env1, nominal.env1);
         assert_eq!(both.total, both.env1 + both.env2.iter().sum::<f64>());
         assert_eq!(training_placements(3), [0, 2_000_001, 2_000_002]);
+    }
+
+    /// Target loss changes what the pickups score, not environment 1, and an individual's
+    /// score with it is the same on one thread or two (each pickup's pattern is its own).
+    #[test]
+    fn target_loss_moves_the_pickups_and_keeps_the_score_a_function_of_the_weights() {
+        let mut settings = Settings::paper(EmgSource::synthetic(Participant::A, 1), 3);
+        settings.hidden = 4;
+        settings.train_placements = 2;
+        let clean = Prepared::new(&settings, 1).unwrap();
+        settings.train_target_loss_per_mille = 200;
+        let lossy = Prepared::new(&settings, 1).unwrap();
+        let lossy2 = Prepared::new(&settings, 2).unwrap();
+        let dims = clean.pool.topology().param_count();
+        let population: Vec<Vec<f64>> = (0..3)
+            .map(|k| {
+                (0..dims)
+                    .map(|i| ((i + 7 * k) as f64 * 0.37).sin())
+                    .collect()
+            })
+            .collect();
+
+        let a = clean.pool.training(&population).unwrap();
+        let b = lossy.pool.training(&population).unwrap();
+        assert_eq!(b, lossy2.pool.training(&population).unwrap());
+        assert_eq!(b, lossy.pool.training(&population).unwrap(), "a replay");
+        for (a, b) in a.iter().zip(&b) {
+            assert_eq!(a.env1, b.env1, "environment 1 loses nothing");
+        }
+        assert!(
+            a.iter().zip(&b).any(|(a, b)| a.env2 != b.env2),
+            "20 % of the frames lost changes some pickup"
+        );
     }
 
     #[test]

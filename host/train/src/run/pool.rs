@@ -11,10 +11,11 @@ use anyhow::anyhow;
 use myogrip_shared::network::Topology;
 use myogrip_world::agent::QuantizedAgent;
 use myogrip_world::emg_data::{EmgInputs, PreparedEmg};
-use myogrip_world::episode::{individual_fitness, run_episode};
+use myogrip_world::episode::{ResetWorld, individual_fitness, run_episode};
 use myogrip_world::physics::objects::ObjectSpec;
 use myogrip_world::physics::{HandWorld, WorldConfig};
 use myogrip_world::schedule::Env;
+use myogrip_world::target_loss::TargetLoss;
 
 use super::encoding::Encoding;
 use crate::cmaes::ParallelEvaluator;
@@ -23,7 +24,7 @@ use crate::cmaes::ParallelEvaluator;
 struct Worlds {
     env1: HandWorld,
     /// Object-major: every placement of the first object, then of the next.
-    env2: Vec<HandWorld>,
+    env2: Vec<TargetLoss<HandWorld>>,
 }
 
 impl Worlds {
@@ -32,20 +33,33 @@ impl Worlds {
         env1: &WorldConfig,
         objects: &[ObjectSpec],
         placements: &[u32],
+        target_loss_per_mille: u16,
     ) -> Worlds {
         Worlds {
             env1: HandWorld::new(env1, None, 0),
-            env2: env2_worlds(cfg, objects, placements),
+            env2: env2_worlds(cfg, objects, placements, target_loss_per_mille),
         }
     }
 }
 
-fn env2_worlds(cfg: &WorldConfig, objects: &[ObjectSpec], placements: &[u32]) -> Vec<HandWorld> {
+/// Every object at every placement, each pickup with its own seeded target-loss pattern
+/// (seeded by its index, so the same in every worker and generation).
+fn env2_worlds(
+    cfg: &WorldConfig,
+    objects: &[ObjectSpec],
+    placements: &[u32],
+    target_loss_per_mille: u16,
+) -> Vec<TargetLoss<HandWorld>> {
     objects
         .iter()
         .flat_map(|o| placements.iter().map(|&p| HandWorld::new(cfg, Some(o), p)))
+        .enumerate()
+        .map(|(k, w)| TargetLoss::new(w, target_loss_per_mille, TARGET_LOSS_SEED + k as u64))
         .collect()
 }
+
+/// The first seed of the training pickups' target-loss patterns.
+const TARGET_LOSS_SEED: u64 = 4_000_000;
 
 /// The fitness of one individual, split as the log reports it.
 #[derive(Clone, Debug, PartialEq)]
@@ -65,6 +79,8 @@ pub struct FitnessPool {
     /// The placements every object is tried at per episode batch; the first is the one
     /// [`FitnessPool::place_objects`] moves.
     placements: Vec<u32>,
+    /// Joint-target frames lost per thousand in every pickup (0: none).
+    target_loss_per_mille: u16,
     encoding: Encoding,
     emg: PreparedEmg,
     workers: ParallelEvaluator,
@@ -76,13 +92,14 @@ pub struct FitnessPool {
 impl FitnessPool {
     /// `threads == 0`: one per core. Environment 1 runs in `env1` (it may differ from
     /// the pickups' `cfg`, e.g. without a floor), environment 2 in `cfg`, every object at
-    /// each of `placements` (at least one; an object's fitness is its mean over them).
+    /// each of `placements` (at least one; an object's fitness is its mean over them), with
+    /// `target_loss_per_mille` of the pickups' joint-target frames lost.
     pub fn new(
         topology: Topology,
         encoding: Encoding,
         emg: PreparedEmg,
         (cfg, env1): (&WorldConfig, &WorldConfig),
-        (objects, placements): (&[ObjectSpec], &[u32]),
+        (objects, placements, target_loss_per_mille): (&[ObjectSpec], &[u32], u16),
         threads: usize,
     ) -> anyhow::Result<FitnessPool> {
         if placements.is_empty() {
@@ -90,13 +107,22 @@ impl FitnessPool {
         }
         let workers = ParallelEvaluator::new(threads)?;
         let worlds = (0..=workers.threads())
-            .map(|_| Mutex::new(Worlds::new(cfg, env1, objects, placements)))
+            .map(|_| {
+                Mutex::new(Worlds::new(
+                    cfg,
+                    env1,
+                    objects,
+                    placements,
+                    target_loss_per_mille,
+                ))
+            })
             .collect();
         Ok(FitnessPool {
             topology,
             cfg: *cfg,
             objects: objects.to_vec(),
             placements: placements.to_vec(),
+            target_loss_per_mille,
             encoding,
             emg,
             workers,
@@ -124,7 +150,12 @@ impl FitnessPool {
         placements[0] = position_index;
         for worlds in &self.worlds {
             let mut w = worlds.lock().unwrap_or_else(|poison| poison.into_inner());
-            w.env2 = env2_worlds(&self.cfg, &self.objects, &placements);
+            w.env2 = env2_worlds(
+                &self.cfg,
+                &self.objects,
+                &placements,
+                self.target_loss_per_mille,
+            );
         }
     }
 
@@ -195,14 +226,14 @@ fn mean(values: &[f64]) -> f64 {
 fn env2_total(
     controller: &QuantizedAgent,
     emg: &EmgInputs,
-    worlds: &mut [HandWorld],
+    worlds: &mut [impl ResetWorld],
 ) -> anyhow::Result<f64> {
     let mut network = controller
         .network()
         .map_err(|e| anyhow!("the network: {e:?}"))?;
     let mut total = 0.0;
     for world in worlds {
-        world.reset();
+        world.reset_world();
         total += run_episode(world, &mut network, emg, Env::Two, false)?.fitness;
     }
     Ok(total)

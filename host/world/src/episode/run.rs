@@ -154,12 +154,12 @@ pub struct Fitness {
 /// episode on `env1_emg` (sequence 1) in `env1_world`, and one environment-2 episode on `env2_emg`
 /// (sequence 2) per world of `env2_worlds` (one per training object). Every world is reset
 /// before its episode.
-pub fn individual_fitness<W: ResetWorld>(
+pub fn individual_fitness<W1: ResetWorld, W2: ResetWorld>(
     controller: &QuantizedAgent,
     env1_emg: &EmgInputs,
     env2_emg: &EmgInputs,
-    env1_world: &mut W,
-    env2_worlds: &mut [W],
+    env1_world: &mut W1,
+    env2_worlds: &mut [W2],
 ) -> Result<Fitness, TaskError> {
     let mut network = controller.network()?;
     env1_world.reset_world();
