@@ -3,8 +3,9 @@
 //! model still lift and release Cuboid0 and Sphere2? The closed loop is the same code as
 //! in the VM (lock-step, bit for bit), so this answers before a 10-minute VM run.
 //!
-//! `cargo run --release -p myogrip-hil-sim --example lossy_pickups -- MODEL [SEED…]`
-//! (default seeds 1 2 3 7; 7 is the SIL test's). One JSON line per object and seed.
+//! `cargo run --release -p myogrip-hil-sim --example lossy_pickups -- [--participant P]
+//! MODEL [SEED…]` (participant A by default, as the SIL flies; the model trained on dataset
+//! 1; default seeds 1 2 3 7). One JSON line per object and seed.
 use std::time::Duration;
 
 use anyhow::{Context, Result};
@@ -17,7 +18,7 @@ use myogrip_world::episode::Trace;
 const LOSS: f64 = 0.05;
 const STEPS: u32 = 1200;
 
-fn episode(image: &[u8], object: &str, seed: u64) -> Result<Trace> {
+fn episode(image: &[u8], participant: Participant, object: &str, seed: u64) -> Result<Trace> {
     let hand = HandOptions {
         object: Some(object.to_owned()),
         steps: STEPS,
@@ -25,7 +26,7 @@ fn episode(image: &[u8], object: &str, seed: u64) -> Result<Trace> {
         seed,
         ..HandOptions::default()
     };
-    let recording = synthetic::recording(Participant::A, 1);
+    let recording = synthetic::recording(participant, 1);
     memory_loop::episode(
         image,
         &recording,
@@ -36,8 +37,15 @@ fn episode(image: &[u8], object: &str, seed: u64) -> Result<Trace> {
 }
 
 fn main() -> Result<()> {
-    let mut args = std::env::args().skip(1);
-    let path = args.next().context("usage: lossy_pickups MODEL [SEED…]")?;
+    let mut args = std::env::args().skip(1).peekable();
+    let mut participant = Participant::A;
+    if args.peek().map(String::as_str) == Some("--participant") {
+        args.next();
+        participant = Participant::parse(&args.next().context("--participant needs A..F")?)?;
+    }
+    let path = args
+        .next()
+        .context("usage: lossy_pickups [--participant P] MODEL [SEED…]")?;
     let image = std::fs::read(&path).with_context(|| format!("reading {path}"))?;
     let mut seeds: Vec<u64> = args.map(|a| a.parse()).collect::<Result<_, _>>()?;
     if seeds.is_empty() {
@@ -45,7 +53,7 @@ fn main() -> Result<()> {
     }
     for object in ["Cuboid0", "Sphere2"] {
         for &seed in &seeds {
-            let trace = episode(&image, object, seed)?;
+            let trace = episode(&image, participant, object, seed)?;
             let o = trace.outcome();
             let theta: f32 = trace.steps.last().map_or(0.0, |s| {
                 s.sensors.joint_angles_deg[..JOINT_COUNT].iter().sum()
