@@ -658,13 +658,10 @@ fn update_during_grasp(ctx: &Ctx) -> Result<()> {
 }
 
 /// The loss seeds of the 5 % frame-loss test: a grasp in rapier is a chaotic contact
-/// problem, and one seed's loss pattern says little about the loop (one seed's outcome
-/// flips with any change to the agent), so the test runs several and counts.
+/// problem, and one seed's loss pattern says little about the loop, so the test runs
+/// several loss patterns and asks for a lift under every one of them (docs/sil.md gives
+/// the shipped agent's counts).
 const LOSS_SEEDS: std::ops::RangeInclusive<u64> = 1..=8;
-/// Lifted in at least this many of [`LOSS_SEEDS`]: a majority. The loop must degrade
-/// gracefully under loss, not lift under every loss pattern (docs/sil.md gives the
-/// shipped agent's counts).
-const LOSS_MIN_LIFTED: usize = 5;
 
 fn lossy(ctx: &Ctx, object: &str) -> Result<()> {
     let mut lifted = Vec::new();
@@ -679,7 +676,7 @@ fn lossy(ctx: &Ctx, object: &str) -> Result<()> {
             "lifted_with_seeds": lifted})
     );
     ensure!(
-        lifted.len() >= LOSS_MIN_LIFTED,
+        lifted.len() == LOSS_SEEDS.clone().count(),
         "{object}: lifted with 5 % frame loss under only {} of {} loss seeds ({lifted:?})",
         lifted.len(),
         LOSS_SEEDS.clone().count()
