@@ -1,14 +1,14 @@
 //! Joint-target frames lost on the way to the hand, in training: the loss the SIL's
 //! frame-loss test injects in the hand's receive path (hil-sim `HandOptions::drop_targets`),
-//! here a wrapper around any [`World`]. The targets go to the hand in
-//! [`JOINT_GROUPS`] frames of [`JOINTS_PER_FRAME`] joints; a lost frame leaves its joints at
-//! the target the hand last received, the others move on.
+//! here a wrapper around any [`World`]. The targets go to the hand in one frame per
+//! [`JointGroup`]; a lost frame leaves its joints at the target the hand last received,
+//! the others move on.
 //!
 //! The loss pattern is seeded and starts again at every [`ResetWorld::reset_world`], so an
 //! individual's fitness stays a function of its weights alone (common random numbers, as
 //! the fixed training placements are).
 use myogrip_shared::joints::JOINT_COUNT;
-use myogrip_shared::protocol::{JOINT_GROUPS, JOINTS_PER_FRAME};
+use myogrip_shared::protocol::JointGroup;
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
@@ -46,10 +46,10 @@ impl<W> TargetLoss<W> {
 
 impl<W: World> World for TargetLoss<W> {
     fn step(&mut self, targets_centideg: &[i16; JOINT_COUNT], base_height_m: f32) -> Sensors {
-        for group in 0..JOINT_GROUPS {
+        for group in JointGroup::ALL {
             let lost = self.per_mille > 0 && self.rng.random_range(0..1000) < self.per_mille;
             if !lost {
-                let joints = group * JOINTS_PER_FRAME..(group + 1) * JOINTS_PER_FRAME;
+                let joints = group.joints();
                 self.received[joints.clone()].copy_from_slice(&targets_centideg[joints]);
             }
         }
@@ -110,15 +110,15 @@ mod tests {
         let mut arrived = 0;
         let mut held = [0i16; JOINT_COUNT];
         for (k, seen) in w.inner().seen.iter().enumerate() {
-            for group in 0..JOINT_GROUPS {
-                let joints = group * JOINTS_PER_FRAME..(group + 1) * JOINTS_PER_FRAME;
+            for group in JointGroup::ALL {
+                let joints = group.joints();
                 let now = &seen[joints.clone()];
                 // A frame arrives whole or not at all: its joints are this step's or
                 // all still what they held.
                 if now.iter().all(|&a| a == k as i16 + 1) {
                     arrived += 1;
                 } else {
-                    assert_eq!(now, &held[joints.clone()], "step {k} group {group}");
+                    assert_eq!(now, &held[joints.clone()], "step {k} {group:?}");
                 }
                 held[joints.clone()].copy_from_slice(now);
             }
@@ -129,7 +129,7 @@ mod tests {
     #[test]
     fn about_the_asked_share_of_frames_is_lost_and_a_lost_frame_holds_its_joints() {
         let mut w = TargetLoss::new(Recorder::default(), 50, 7);
-        let frames = 4000 * JOINT_GROUPS;
+        let frames = 4000 * JointGroup::ALL.len();
         let lost = frames - drive(&mut w, 4000);
         // 5 % of 16 000 frames: 800 expected, σ ≈ 28.
         assert!((700..=900).contains(&lost), "{lost} of {frames} lost");
@@ -138,7 +138,7 @@ mod tests {
     #[test]
     fn no_loss_passes_every_target_and_a_reset_replays_the_same_pattern() {
         let mut clean = TargetLoss::new(Recorder::default(), 0, 7);
-        assert_eq!(drive(&mut clean, 100), 100 * JOINT_GROUPS);
+        assert_eq!(drive(&mut clean, 100), 100 * JointGroup::ALL.len());
         let mut w = TargetLoss::new(Recorder::default(), 100, 7);
         drive(&mut w, 300);
         let first = w.inner().seen.clone();
