@@ -1,9 +1,10 @@
 //! `myogrip reproduce`: the paper's results (see [`myogrip_train::reproduce`]).
 use std::path::PathBuf;
 
+use anyhow::Context;
 use clap::{Args, Subcommand};
 
-use myogrip_train::reproduce::config::{Config, Overrides};
+use myogrip_train::reproduce::config::{Config, Overrides, StartFile};
 use myogrip_train::reproduce::shell_line;
 use myogrip_train::reproduce::table3::{self, Ending};
 use myogrip_train::run::Scale;
@@ -45,6 +46,10 @@ pub struct Table3Args {
     /// Override the scale's population λ (smoke tests; recorded in table3.json).
     #[arg(long)]
     pub population: Option<usize>,
+    /// Start every agent's CMA-ES at this trained agent instead of at 0 (as `myogrip
+    /// train --start`; recorded in table3.json and in every agent's command).
+    #[arg(long, value_name = "MODEL")]
+    pub start: Option<PathBuf>,
 }
 
 fn parse_participant(text: &str) -> Result<Participant, String> {
@@ -73,6 +78,18 @@ fn run_table3(args: &Table3Args) -> anyhow::Result<()> {
             generations: args.generations,
             population: args.population,
         },
+        start: args
+            .start
+            .as_ref()
+            .map(|path| -> anyhow::Result<StartFile> {
+                let bytes =
+                    std::fs::read(path).with_context(|| format!("reading {}", path.display()))?;
+                Ok(StartFile {
+                    name: path.display().to_string(),
+                    bytes,
+                })
+            })
+            .transpose()?,
         command_line: shell_line(&words),
     };
     match table3::run(&config, stop)? {

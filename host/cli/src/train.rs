@@ -4,15 +4,16 @@ use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Duration;
 
-use anyhow::bail;
+use anyhow::{Context, bail};
 use clap::{Args, ValueEnum};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use myogrip_shared::emg::CalibrationStatistic;
 use myogrip_shared::model::TimeBase;
-use myogrip_shared::network::Wiring;
+use myogrip_shared::network::{Topology, Wiring};
 
 use myogrip_train::cmaes::Variant;
 use myogrip_train::run::outputs::parse_calibration;
+use myogrip_train::run::start::StartAgent;
 use myogrip_train::run::{
     Ending, LogRow, MODEL_FILE, Progress, Resume, Run, SUMMARY_FILE, Scale, Settings,
 };
@@ -88,6 +89,11 @@ pub struct TrainArgs {
     /// Scale of the EMG-input weights in CMA-ES's coordinates (docs/training.md).
     #[arg(long)]
     pub emg_weight_scale: Option<f64>,
+    /// Start CMA-ES at this trained agent's weights instead of at 0: adapt a reference
+    /// controller to this user (docs/training.md). Its hidden count and wiring must be the
+    /// run's; another channel count is re-laid by channel index.
+    #[arg(long, value_name = "MODEL")]
+    pub start: Option<PathBuf>,
     /// `quick`: λ 24 and 80 generations of the same recipe, a few minutes on 2 cores.
     #[arg(long, value_enum)]
     pub preset: Option<Preset>,
@@ -196,6 +202,23 @@ pub fn settings(args: &TrainArgs) -> anyhow::Result<Settings> {
     }
     if let Some(sigma) = args.sigma0 {
         s.sigma0 = sigma;
+    }
+    if let Some(path) = &args.start {
+        let bytes = std::fs::read(path).with_context(|| format!("reading {}", path.display()))?;
+        let topology = Topology {
+            hidden: s.hidden,
+            wiring: s.wiring,
+            ..Topology::for_channels(channels)
+        };
+        let agent = StartAgent::from_model(&path.display().to_string(), &bytes, topology)?;
+        s.start_at(agent, scale);
+        // Flags given explicitly still win over the adaptation's budget.
+        if let Some(g) = args.generations {
+            s.generations = g;
+        }
+        if let Some(sigma) = args.sigma0 {
+            s.sigma0 = sigma;
+        }
     }
     if s.population < 2 {
         bail!("--population {}: CMA-ES needs at least 2", s.population);
@@ -387,7 +410,7 @@ mod tests {
     use std::path::PathBuf;
 
     use clap::Parser;
-    use myogrip_train::reproduce::config::{AgentId, Config, Overrides};
+    use myogrip_train::reproduce::config::{AgentId, Config, Overrides, StartFile};
     use myogrip_train::run::Scale;
     use myogrip_world::emg_data::Participant;
 
@@ -409,6 +432,7 @@ mod tests {
             emg_seed: 3,
             threads: 0,
             overrides,
+            start: None,
             command_line: String::new(),
         }
     }
@@ -431,8 +455,29 @@ mod tests {
                 let words = train.split_whitespace().skip(1);
                 let args = Train::try_parse_from(words).unwrap().args;
                 let settings = settings(&args).unwrap();
-                assert_eq!(settings, c.settings(id), "{train}");
+                assert_eq!(settings, c.settings(id).unwrap(), "{train}");
             }
+        }
+        // With a starting agent, for 3 and 2 channels alike.
+        let name = concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../../tests/data/agent-A1.myogrip"
+        );
+        let mut c = config(Scale::Quick, Overrides::default());
+        c.start = Some(StartFile {
+            name: name.to_string(),
+            bytes: std::fs::read(name).unwrap(),
+        });
+        for id in c.agents() {
+            let [train, _] = c.agent_commands(id);
+            assert!(train.contains(&format!("--start {name}")), "{train}");
+            let args = Train::try_parse_from(train.split_whitespace().skip(1))
+                .unwrap()
+                .args;
+            let settings = settings(&args).unwrap();
+            assert!(settings.start.is_some());
+            assert_eq!((settings.sigma0, settings.generations), (0.2, 30));
+            assert_eq!(settings, c.settings(id).unwrap(), "{train}");
         }
         // F at paper scale: 300 generations (2 channels), A: 250.
         let c = config(Scale::Paper, Overrides::default());
@@ -440,12 +485,12 @@ mod tests {
             participant: Participant::F,
             dataset: 1,
         };
-        assert_eq!(c.settings(f).generations, 300);
+        assert_eq!(c.settings(f).unwrap().generations, 300);
         let a = AgentId {
             participant: Participant::A,
             ..f
         };
-        assert_eq!(c.settings(a).generations, 250);
+        assert_eq!(c.settings(a).unwrap().generations, 250);
     }
     #[test]
     fn the_training_target_loss_is_a_percentage_in_tenths() {

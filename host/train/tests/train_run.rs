@@ -5,6 +5,7 @@ use std::sync::Arc;
 use std::sync::atomic::AtomicBool;
 
 use myogrip_shared::text::csv::Rows;
+use myogrip_train::run::start::StartAgent;
 use myogrip_train::run::{
     CHECKPOINT_FILE, Ending, LOG_FILE, MODEL_FILE, PLOT_FILE, Quiet, Resume, Run, SUMMARY_FILE,
     Settings, TrainState,
@@ -174,4 +175,35 @@ fn a_finished_run_chooses_its_agent_again_on_more_placements_without_training() 
     assert_eq!(s1["selection_placements"], 1);
     assert_ne!(heldout(&s), heldout(&s1));
     let _ = std::fs::remove_dir_all(dir);
+}
+
+/// `--start`: a run searches around the trained agent it starts at. With a vanishing step
+/// size every individual is that agent, so the agent chosen is the same model, byte for
+/// byte, and the summary names where it started.
+#[test]
+fn a_run_started_at_a_trained_agent_searches_around_it() {
+    let (a, b) = (tmp("start-a"), tmp("start-b"));
+    train(&a, tiny(1), 2);
+    let reference = std::fs::read(a.join(MODEL_FILE)).unwrap();
+    let mut adapt = tiny(1);
+    adapt.seed = 99;
+    adapt.sigma0 = 1e-12;
+    let topology = myogrip_shared::network::Topology {
+        hidden: adapt.hidden,
+        wiring: adapt.wiring,
+        ..myogrip_shared::network::Topology::for_channels(3)
+    };
+    adapt.start = Some(StartAgent::from_model("reference", &reference, topology).unwrap());
+    train(&b, adapt, 2);
+    assert_eq!(std::fs::read(b.join(MODEL_FILE)).unwrap(), reference);
+    let summary: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(b.join(SUMMARY_FILE)).unwrap()).unwrap();
+    assert_eq!(summary["start_model"]["file"], "reference");
+    assert_eq!(
+        summary["start_model"]["crc32c"],
+        format!("{:08x}", myogrip_shared::protocol::image_crc32(&reference))
+    );
+    for d in [a, b] {
+        let _ = std::fs::remove_dir_all(d);
+    }
 }

@@ -6,7 +6,10 @@ use myogrip_world::emg_data::Participant;
 use myogrip_world::emg_data::source::EmgSource;
 use serde::Serialize;
 
+use myogrip_shared::network::Topology;
+
 use super::shell_word;
+use crate::run::start::StartAgent;
 use crate::run::{MODEL_FILE, Scale, Settings};
 
 /// Object positions per agent and object (0 nominal, then jittered).
@@ -26,6 +29,9 @@ pub struct Config {
     /// 0 = one per core; does not change the result.
     pub threads: usize,
     pub overrides: Overrides,
+    /// The trained agent every agent's CMA-ES starts at (`--start`), or none: the paper's
+    /// start at 0.
+    pub start: Option<StartFile>,
     /// The invocation, shell-quoted (the report names it).
     pub command_line: String,
 }
@@ -35,6 +41,13 @@ pub struct Config {
 pub struct Overrides {
     pub generations: Option<u64>,
     pub population: Option<usize>,
+}
+
+/// A model file read once: its name on the command line and its bytes.
+#[derive(Clone, Debug)]
+pub struct StartFile {
+    pub name: String,
+    pub bytes: Vec<u8>,
 }
 
 /// One agent: a participant and its training dataset.
@@ -73,19 +86,28 @@ impl Config {
         agents
     }
 
-    /// The library recipe for `id` at this scale, with the overrides.
-    pub fn settings(&self, id: AgentId) -> Settings {
+    /// The library recipe for `id` at this scale, with the overrides and the start.
+    pub fn settings(&self, id: AgentId) -> anyhow::Result<Settings> {
         let emg = EmgSource::synthetic(id.participant, self.emg_seed);
         let mut s = Settings::recipe(self.scale, emg, id.participant.channels());
         s.dataset = id.dataset;
         s.seed = self.seed;
+        if let Some(start) = &self.start {
+            let topology = Topology {
+                hidden: s.hidden,
+                wiring: s.wiring,
+                ..Topology::for_channels(id.participant.channels())
+            };
+            let agent = StartAgent::from_model(&start.name, &start.bytes, topology)?;
+            s.start_at(agent, self.scale);
+        }
         if let Some(g) = self.overrides.generations {
             s.generations = g;
         }
         if let Some(p) = self.overrides.population {
             s.population = p;
         }
-        s
+        Ok(s)
     }
 
     /// `myogrip train` and `myogrip eval` commands that build and judge `id` alone.
@@ -103,6 +125,9 @@ impl Config {
         }
         if let Some(n) = self.overrides.population {
             train += &format!(" --population {n}");
+        }
+        if let Some(start) = &self.start {
+            train += &format!(" --start {}", shell_word(&start.name));
         }
         train += &format!(" --out {}", shell_word(&dir.display().to_string()));
         let model = shell_word(&dir.join(MODEL_FILE).display().to_string());
@@ -128,6 +153,7 @@ mod tests {
             emg_seed: 3,
             threads: 0,
             overrides,
+            start: None,
             command_line: String::new(),
         }
     }

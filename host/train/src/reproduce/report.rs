@@ -23,6 +23,14 @@ pub fn markdown(t: &Table3) -> String {
          held-out dataset's sequence 2: by our rule (θsum < 360° at step 1200) / by the \
          paper's (no θsum bound). ✓ = at least {SUCCESS_MIN_POSITIONS} by our rule.\n"
     );
+    if let Some(start) = &t.start_model {
+        let _ = writeln!(
+            md,
+            "Every agent was adapted from a trained agent: CMA-ES started at the weights of \
+             `{}` (CRC-32C {}), not at the paper's 0.\n",
+            start.file, start.crc32c
+        );
+    }
     let mut head = String::from("| agent |");
     let mut rule = String::from("| --- |");
     for n in &names {

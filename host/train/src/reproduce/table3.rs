@@ -13,6 +13,7 @@ use std::time::Instant;
 use anyhow::{Context, anyhow, bail};
 use myogrip_shared::joints::JOINT_COUNT;
 use myogrip_shared::model::Model;
+use myogrip_shared::protocol::image_crc32;
 use myogrip_world::agent::QuantizedAgent;
 use myogrip_world::emg_data::Dataset;
 use myogrip_world::emg_data::heldout_inputs;
@@ -26,6 +27,7 @@ use super::config::{AgentId, Config, Overrides, POSITIONS};
 use super::training::{Trained, train_agent};
 use super::{figure, report, wilcoxon};
 use crate::evaluate::{Pickup, pickups, summarise};
+use crate::run::outputs::StartModel;
 use crate::run::{MODEL_FILE, Scale, write_atomic};
 
 /// An agent succeeds on an object with at least this many positions (our rule).
@@ -49,6 +51,8 @@ pub struct Table3 {
     pub scale: Scale,
     pub wall_s: f64,
     pub settings_overrides: Overrides,
+    /// The trained agent every agent started at (`--start`), or none (the paper's start).
+    pub start_model: Option<StartModel>,
     /// The invocation, then per agent the equivalent `myogrip train` and `myogrip eval`.
     pub commands: Vec<String>,
     pub agents: Vec<AgentResult>,
@@ -132,6 +136,10 @@ pub fn run(config: &Config, stop: Arc<AtomicBool>) -> anyhow::Result<Ending> {
         scale: config.scale,
         wall_s: 0.0,
         settings_overrides: config.overrides,
+        start_model: config.start.as_ref().map(|f| StartModel {
+            file: f.name.clone(),
+            crc32c: format!("{:08x}", image_crc32(&f.bytes)),
+        }),
         commands: std::iter::once(config.command_line.clone())
             .chain(agents.iter().flat_map(|&id| config.agent_commands(id)))
             .collect(),

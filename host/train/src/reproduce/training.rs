@@ -28,7 +28,7 @@ pub(super) fn train_agent(
     stop: &Arc<AtomicBool>,
 ) -> anyhow::Result<Option<Trained>> {
     let dir = config.out.join(id.dir());
-    let settings = config.settings(id);
+    let settings = config.settings(id)?;
     let finished = dir.join(MODEL_FILE).exists();
     let checkpoint = dir.join(CHECKPOINT_FILE);
     let state = checkpoint
@@ -81,18 +81,25 @@ fn same_settings(
         return Ok(());
     }
     bail!(
-        "{} holds a run with other settings (λ {}, {} generations, {} hidden, seed {}) than \
-         this command's (λ {}, {}, {}, {}); remove it or choose another --out",
+        "{} holds a run with other settings (λ {}, {} generations, {} hidden, seed {}, start \
+         {}) than this command's (λ {}, {}, {}, {}, {}); remove it or choose another --out",
         dir.display(),
         had.population,
         had.generations,
         had.hidden,
         had.seed,
+        start_name(&had),
         want.population,
         want.generations,
         want.hidden,
-        want.seed
+        want.seed,
+        start_name(want)
     )
+}
+
+/// For messages: the starting agent's file, or the paper's start at 0.
+fn start_name(s: &Settings) -> &str {
+    s.start.as_ref().map_or("0", |a| a.file.as_str())
 }
 
 /// The run's messages go to the agent's `notes.txt` (a synthetic participant's EMG is
@@ -135,6 +142,7 @@ mod tests {
             emg_seed: 1,
             threads: 0,
             overrides: Overrides::default(),
+            start: None,
             command_line: String::new(),
         }
     }
@@ -143,7 +151,7 @@ mod tests {
     fn a_finished_run_with_another_budget_is_refused() {
         let c = config();
         let id = c.agents()[0];
-        let want = c.settings(id);
+        let want = c.settings(id).unwrap();
         let mut had = want.clone();
         had.generations = 2;
         let dir = Path::new("/x");

@@ -34,6 +34,11 @@ impl Encoding {
         Ok(Encoding { scale })
     }
 
+    /// The point whose weights are `w` (the inverse of [`Encoding::decode`]).
+    pub fn encode(&self, w: &[f64]) -> Vec<f64> {
+        w.iter().zip(&self.scale).map(|(w, s)| w / s).collect()
+    }
+
     /// The weights of point `x`.
     pub fn decode(&self, x: &[f64]) -> Vec<f64> {
         x.iter().zip(&self.scale).map(|(x, s)| x * s).collect()
@@ -54,6 +59,8 @@ mod tests {
         assert_eq!(&w[row..row + 4], &[4.0, 4.0, 4.0, 1.0]);
         let scaled = w.iter().filter(|&&v| v == 4.0).count();
         assert_eq!(scaled, 30 * 3);
+        let w = [0.75, -3.0, 2.5, 1.0];
+        assert_eq!(e.decode(&e.encode(&w)), w);
         assert!(Encoding::new(t, 3, 0.0).is_err());
         assert_eq!(
             Encoding::new(t, 3, 1.0).unwrap().decode(&[0.5, -2.0]),

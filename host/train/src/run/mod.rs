@@ -12,6 +12,7 @@
 pub mod encoding;
 pub mod outputs;
 pub mod pool;
+pub mod start;
 pub mod state;
 
 use std::path::{Path, PathBuf};
@@ -98,6 +99,8 @@ pub struct Settings {
     /// The scale of the EMG-input weights in CMA-ES's coordinates (1 = the paper's
     /// isotropic start; see [`encoding`]).
     pub emg_weight_scale: f64,
+    /// The trained agent CMA-ES starts at (`--start`), or none: the paper's mean 0.
+    pub start: Option<start::StartAgent>,
 }
 
 impl Settings {
@@ -129,6 +132,7 @@ impl Settings {
             train_placements: 1,
             train_target_loss_per_mille: 0,
             emg_weight_scale: 1.0,
+            start: None,
         }
     }
 }
@@ -195,6 +199,24 @@ impl Settings {
     }
 }
 
+/// Adapting a trained agent (`--start`, docs/training.md "Adapting a trained agent"):
+/// CMA-ES searches closer around it than the paper's σ0 (0.5 would move every weight by
+/// about as much as the agent's own), and at the quick scale for fewer generations.
+pub const ADAPT_SIGMA0: f64 = 0.2;
+pub const ADAPT_QUICK_GENERATIONS: u64 = 30;
+
+impl Settings {
+    /// Starts CMA-ES at `agent` with the adaptation's σ0 and, at the quick scale, its
+    /// generations (flags given explicitly are applied after this).
+    pub fn start_at(&mut self, agent: start::StartAgent, scale: Scale) {
+        self.start = Some(agent);
+        self.sigma0 = ADAPT_SIGMA0;
+        if scale == Scale::Quick {
+            self.generations = ADAPT_QUICK_GENERATIONS;
+        }
+    }
+}
+
 /// How a run ended.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Ending {
@@ -242,7 +264,11 @@ impl Run {
         std::fs::create_dir_all(&self.dir)
             .with_context(|| format!("creating {}", self.dir.display()))?;
         let prepared = Prepared::new(&settings, self.threads)?;
-        let state = TrainState::new(settings, prepared.pool.topology().param_count())?;
+        let mean0 = match &settings.start {
+            Some(agent) => prepared.encoding.encode(&agent.weights),
+            None => vec![0.0; prepared.pool.topology().param_count()],
+        };
+        let state = TrainState::new(settings, &mean0)?;
         self.go(state, &prepared, progress)
     }
 

@@ -151,6 +151,13 @@ pub fn parse_calibration(text: &str) -> Result<CalibrationStatistic, String> {
     })
 }
 
+/// [`Summary::start_model`].
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct StartModel {
+    pub file: String,
+    pub crc32c: String,
+}
+
 /// `summary.json`.
 #[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct Summary {
@@ -176,6 +183,9 @@ pub struct Summary {
     pub train_placements: u32,
     pub train_target_loss_per_mille: u16,
     pub mean_candidate: bool,
+    /// The trained agent CMA-ES started at (`--start`): its file and CRC-32C; none for the
+    /// paper's start at 0.
+    pub start_model: Option<StartModel>,
     pub threads: usize,
     pub evaluations: u64,
     pub final_best_fitness: f64,
@@ -229,6 +239,10 @@ impl Summary {
             train_placements: s.train_placements,
             train_target_loss_per_mille: s.train_target_loss_per_mille,
             mean_candidate: s.mean_candidate,
+            start_model: s.start.as_ref().map(|a| StartModel {
+                file: a.file.clone(),
+                crc32c: format!("{:08x}", a.crc32c),
+            }),
             threads,
             evaluations: last.map_or(0, |r| r.evaluations),
             final_best_fitness: last.map_or(f64::NAN, |r| r.best),

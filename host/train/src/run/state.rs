@@ -10,7 +10,7 @@ use super::{LogRow, Settings, cma_config, write_atomic};
 use crate::cmaes::{Cma, CmaCheckpoint};
 
 /// Bumped whenever the layout changes; an older checkpoint is refused by name.
-pub const TRAIN_STATE_VERSION: u32 = 5;
+pub const TRAIN_STATE_VERSION: u32 = 6;
 const MAGIC: &[u8; 8] = b"MYOGTRN\0";
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -25,9 +25,9 @@ pub struct TrainState {
 }
 
 impl TrainState {
-    /// A new run: CMA-ES at mean 0 (docs/method.md §6.10) over `dims` weights.
-    pub fn new(settings: Settings, dims: usize) -> anyhow::Result<TrainState> {
-        let cma = Cma::new(&vec![0.0; dims], cma_config(&settings))?;
+    /// A new run: CMA-ES at `mean0` (the paper: 0, docs/method.md §6.10).
+    pub fn new(settings: Settings, mean0: &[f64]) -> anyhow::Result<TrainState> {
+        let cma = Cma::new(mean0, cma_config(&settings))?;
         Ok(TrainState {
             version: TRAIN_STATE_VERSION,
             settings,
@@ -66,7 +66,7 @@ impl TrainState {
                 "{}: checkpoint version {version}, this myogrip reads {TRAIN_STATE_VERSION} \
                  (version 1 predates the wiring, calibration and environment-1 settings, \
                  version 2 the training placements, version 3 the EMG full scale, version 4 \
-                 the training target loss)",
+                 the training target loss, version 5 the starting agent)",
                 path.display(),
             );
         }

@@ -1,0 +1,171 @@
+//! `--start MODEL`: CMA-ES starts at a trained agent's weights instead of at 0.
+//!
+//! A clinic that has a controller which grasps and releases (a reference agent) adapts it
+//! to a new user: the new user's calibration and EMG, the same network, CMA-ES searching
+//! around the reference instead of from the paper's random start (docs/training.md,
+//! "Adapting a trained agent"). The weights are the model's quantised ones, exactly as it
+//! runs. A model of another channel count is re-laid: the EMG columns both have are
+//! copied, a new channel's start at 0 and a dropped channel's are left out; the touch
+//! inputs, the output layer and anything else are copied as they are.
+use anyhow::{Context, anyhow, bail};
+use myogrip_shared::joints::TOUCH_COUNT;
+use myogrip_shared::model::Model;
+use myogrip_shared::network::{Topology, dequantize};
+use myogrip_shared::protocol::image_crc32;
+use serde::{Deserialize, Serialize};
+
+/// The starting agent of a run: where it came from and its weights in the run's layout.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct StartAgent {
+    /// The file as the command line named it (for the summary).
+    pub file: String,
+    /// CRC-32C of that file (the controller's heartbeat value), so the summary identifies
+    /// the exact model even if the file is replaced later.
+    pub crc32c: u32,
+    /// The weights in the run's storage order (`shared::network`).
+    pub weights: Vec<f64>,
+}
+
+impl StartAgent {
+    /// The agent of model file `bytes` (named `file`) laid out for `topology`.
+    pub fn from_model(file: &str, bytes: &[u8], topology: Topology) -> anyhow::Result<StartAgent> {
+        let model = Model::decode(bytes)
+            .map_err(|e| anyhow!("{e}"))
+            .with_context(|| format!("{file} is not a valid model file"))?;
+        let from = model.topology;
+        if from.hidden != topology.hidden || from.wiring != topology.wiring {
+            bail!(
+                "{file}: a {}-hidden {} network; this run trains {}-hidden {} \
+                 (--hidden and --wiring must match the starting agent)",
+                from.hidden,
+                from.wiring.name(),
+                topology.hidden,
+                topology.wiring.name()
+            );
+        }
+        let mut source = vec![0f32; from.param_count()];
+        dequantize(&from, &model.quant_weights(), &mut source)
+            .map_err(|e| anyhow!("{file}: {e:?}"))?;
+        Ok(StartAgent {
+            file: file.to_string(),
+            crc32c: image_crc32(bytes),
+            weights: relay(&source, from, topology),
+        })
+    }
+}
+
+/// `weights` of `from` in the layout of `to` (same hidden count and wiring): the EMG
+/// columns of each hidden row matched by channel index, everything else copied.
+fn relay(weights: &[f32], from: Topology, to: Topology) -> Vec<f64> {
+    let channels = |t: Topology| usize::from(t.inputs) - TOUCH_COUNT;
+    let (from_ch, to_ch) = (channels(from), channels(to));
+    let (from_row, to_row) = (from.hidden_row_len(), to.hidden_row_len());
+    let mut out = Vec::with_capacity(to.param_count());
+    for h in 0..usize::from(to.hidden) {
+        let row = &weights[h * from_row..(h + 1) * from_row];
+        out.extend((0..to_ch).map(|c| if c < from_ch { f64::from(row[c]) } else { 0.0 }));
+        out.extend(row[from_ch..].iter().map(|&w| f64::from(w)));
+    }
+    let outputs = &weights[usize::from(from.hidden) * from_row..];
+    out.extend(outputs.iter().map(|&w| f64::from(w)));
+    debug_assert_eq!(out.len(), to.param_count());
+    debug_assert_eq!(to_row, to_ch + from_row - from_ch);
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use myogrip_shared::emg::FeatureParams;
+    use myogrip_shared::model::TimeBase;
+    use myogrip_shared::network::Wiring;
+    use myogrip_world::model_file::{encode_model_in, random_weights};
+
+    /// The paper's layered network for `channels`.
+    fn paper(channels: u8) -> Topology {
+        Topology {
+            wiring: Wiring::Layered,
+            ..Topology::for_channels(channels)
+        }
+    }
+
+    fn model(channels: u8, seed: u64) -> (Topology, Vec<u8>) {
+        let t = paper(channels);
+        let w = random_weights(t, seed);
+        let bytes = encode_model_in(
+            FeatureParams::paper_default(channels),
+            t,
+            &w,
+            TimeBase::Realtime,
+        )
+        .unwrap();
+        (t, bytes)
+    }
+
+    #[test]
+    fn the_same_topology_starts_at_the_models_quantised_weights() {
+        let (t, bytes) = model(3, 7);
+        let start = StartAgent::from_model("m", &bytes, t).unwrap();
+        let m = Model::decode(&bytes).unwrap();
+        let mut w = vec![0f32; t.param_count()];
+        dequantize(&t, &m.quant_weights(), &mut w).unwrap();
+        let expected: Vec<f64> = w.iter().map(|&v| f64::from(v)).collect();
+        assert_eq!(start.weights, expected);
+        assert_eq!(start.crc32c, image_crc32(&bytes));
+    }
+
+    #[test]
+    fn fewer_channels_drop_the_missing_emg_columns_and_keep_the_rest() {
+        let (from, bytes) = model(3, 7);
+        let to = paper(2);
+        let start = StartAgent::from_model("m", &bytes, to).unwrap();
+        let all = StartAgent::from_model("m", &bytes, from).unwrap().weights;
+        assert_eq!(start.weights.len(), to.param_count());
+        let (fr, tr) = (from.hidden_row_len(), to.hidden_row_len());
+        for h in 0..usize::from(to.hidden) {
+            let src = &all[h * fr..(h + 1) * fr];
+            let dst = &start.weights[h * tr..(h + 1) * tr];
+            assert_eq!(&dst[..2], &src[..2], "EMG channels 0 and 1");
+            assert_eq!(&dst[2..], &src[3..], "touch inputs");
+        }
+        let outputs = usize::from(to.hidden) * tr;
+        assert_eq!(
+            &start.weights[outputs..],
+            &all[usize::from(from.hidden) * fr..]
+        );
+    }
+
+    #[test]
+    fn more_channels_start_the_new_ones_at_zero() {
+        let (from, bytes) = model(2, 3);
+        let to = paper(3);
+        let start = StartAgent::from_model("m", &bytes, to).unwrap();
+        let all = StartAgent::from_model("m", &bytes, from).unwrap().weights;
+        let (fr, tr) = (from.hidden_row_len(), to.hidden_row_len());
+        for h in 0..usize::from(to.hidden) {
+            let dst = &start.weights[h * tr..(h + 1) * tr];
+            assert_eq!(&dst[..2], &all[h * fr..h * fr + 2]);
+            assert_eq!(dst[2], 0.0);
+            assert_eq!(&dst[3..], &all[h * fr + 2..(h + 1) * fr]);
+        }
+    }
+
+    #[test]
+    fn another_network_shape_is_refused_by_name() {
+        let (_, bytes) = model(3, 1);
+        let other = Topology {
+            hidden: 12,
+            ..paper(3)
+        };
+        let e = StartAgent::from_model("ref.myogrip", &bytes, other).unwrap_err();
+        assert!(
+            format!("{e:#}").contains("ref.myogrip: a 30-hidden layered network"),
+            "{e:#}"
+        );
+        let e = StartAgent::from_model("junk", b"not a model", paper(3)).unwrap_err();
+        assert!(
+            format!("{e:#}").contains("junk is not a valid model file"),
+            "{e:#}"
+        );
+    }
+}
