@@ -219,6 +219,9 @@ pub fn settings(args: &TrainArgs) -> anyhow::Result<Settings> {
         if let Some(sigma) = args.sigma0 {
             s.sigma0 = sigma;
         }
+        if let Some(n) = args.selection_placements {
+            s.selection_placements = n;
+        }
     }
     if s.population < 2 {
         bail!("--population {}: CMA-ES needs at least 2", s.population);
@@ -477,6 +480,7 @@ mod tests {
             let settings = settings(&args).unwrap();
             assert!(settings.start.is_some());
             assert_eq!((settings.sigma0, settings.generations), (0.2, 30));
+            assert_eq!(settings.selection_placements, 4);
             assert_eq!(settings, c.settings(id).unwrap(), "{train}");
         }
         // F at paper scale: 300 generations (2 channels), A: 250.

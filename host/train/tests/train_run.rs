@@ -207,3 +207,41 @@ fn a_run_started_at_a_trained_agent_searches_around_it() {
         let _ = std::fs::remove_dir_all(d);
     }
 }
+
+/// An adaptation that finds nothing better hands back the agent it started at: here the
+/// shipped agent, with a step size so large that every individual is noise.
+#[test]
+fn an_adaptation_that_finds_nothing_better_keeps_its_starting_agent() {
+    let dir = tmp("start-kept");
+    let reference = std::fs::read(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../tests/data/agent-A1.myogrip"
+    ))
+    .unwrap();
+    let mut s = Settings::recipe(
+        myogrip_train::run::Scale::Paper,
+        EmgSource::synthetic(Participant::A, 1),
+        3,
+    );
+    let topology = myogrip_shared::network::Topology {
+        hidden: s.hidden,
+        wiring: s.wiring,
+        ..myogrip_shared::network::Topology::for_channels(3)
+    };
+    s.start_at(
+        StartAgent::from_model("agent-A1", &reference, topology).unwrap(),
+        myogrip_train::run::Scale::Paper,
+    );
+    s.population = 4;
+    s.generations = 1;
+    s.sigma0 = 5.0;
+    s.selection_placements = 1;
+    train(&dir, s, 2);
+    let summary: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(dir.join(SUMMARY_FILE)).unwrap()).unwrap();
+    assert_eq!(
+        summary["agent_index"], 4,
+        "the starting agent, after the 4 individuals"
+    );
+    let _ = std::fs::remove_dir_all(dir);
+}

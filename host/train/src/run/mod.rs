@@ -204,6 +204,9 @@ impl Settings {
 /// about as much as the agent's own), and at the quick scale for fewer generations.
 pub const ADAPT_SIGMA0: f64 = 0.2;
 pub const ADAPT_QUICK_GENERATIONS: u64 = 30;
+/// The adaptation chooses its agent over this many held-out placements: the starting
+/// agent competes, and it should lose only to a grasp that holds beyond one spot.
+pub const ADAPT_SELECTION_PLACEMENTS: u32 = 4;
 
 impl Settings {
     /// Starts CMA-ES at `agent` with the adaptation's σ0 and, at the quick scale, its
@@ -211,6 +214,7 @@ impl Settings {
     pub fn start_at(&mut self, agent: start::StartAgent, scale: Scale) {
         self.start = Some(agent);
         self.sigma0 = ADAPT_SIGMA0;
+        self.selection_placements = ADAPT_SELECTION_PLACEMENTS;
         if scale == Scale::Quick {
             self.generations = ADAPT_QUICK_GENERATIONS;
         }
@@ -372,10 +376,15 @@ impl Run {
         if state.last_population.is_empty() {
             bail!("the run has no generation to choose an agent from");
         }
-        // Candidates: the final population, then (if asked) the CMA-ES mean as index λ.
+        // Candidates: the final population, then (if asked) the CMA-ES mean as index λ,
+        // then the starting agent of an adaptation: it is kept where the held-out EMG
+        // ranks it above everything the run found.
         let mut candidates = state.last_population.clone();
         if state.settings.mean_candidate {
             candidates.push(state.cma()?.mean().to_vec());
+        }
+        if let Some(agent) = &state.settings.start {
+            candidates.push(prepared.encoding.encode(&agent.weights));
         }
         let mut heldout = vec![0.0; candidates.len()];
         for placement in selection_placements(state.settings.selection_placements) {

@@ -191,7 +191,8 @@ pub struct Summary {
     pub final_best_fitness: f64,
     pub final_mean_fitness: f64,
     pub best_ever_fitness: f64,
-    /// The agent: its index in the final population (λ: the CMA-ES mean) and its held-out
+    /// The agent: its index in the final population (then, where they compete, the CMA-ES
+    /// mean and the starting agent, in that order) and its held-out
     /// environment-2 fitness (Σ over the training objects).
     pub agent_index: usize,
     pub agent_heldout_env2_fitness: f64,
