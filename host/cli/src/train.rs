@@ -164,17 +164,28 @@ pub fn settings(args: &TrainArgs) -> anyhow::Result<Settings> {
         CmaArg::Sep => Variant::Separable,
         CmaArg::Full => Variant::Full,
     };
-    if let Some(p) = args.population {
-        s.population = p;
-    }
-    if let Some(g) = args.generations {
-        s.generations = g;
-    }
     if let Some(h) = args.hidden {
         s.hidden = h;
     }
     if let Some(w) = args.wiring {
         s.wiring = w;
+    }
+    // The adaptation's own budget first; the flags below still win over it.
+    if let Some(path) = &args.start {
+        let bytes = std::fs::read(path).with_context(|| format!("reading {}", path.display()))?;
+        let topology = Topology {
+            hidden: s.hidden,
+            wiring: s.wiring,
+            ..Topology::for_channels(channels)
+        };
+        let agent = StartAgent::from_model(&path.display().to_string(), &bytes, topology)?;
+        s.start_at(agent, scale);
+    }
+    if let Some(p) = args.population {
+        s.population = p;
+    }
+    if let Some(g) = args.generations {
+        s.generations = g;
     }
     if let Some(c) = args.calibration {
         s.calibration = c;
@@ -202,26 +213,6 @@ pub fn settings(args: &TrainArgs) -> anyhow::Result<Settings> {
     }
     if let Some(sigma) = args.sigma0 {
         s.sigma0 = sigma;
-    }
-    if let Some(path) = &args.start {
-        let bytes = std::fs::read(path).with_context(|| format!("reading {}", path.display()))?;
-        let topology = Topology {
-            hidden: s.hidden,
-            wiring: s.wiring,
-            ..Topology::for_channels(channels)
-        };
-        let agent = StartAgent::from_model(&path.display().to_string(), &bytes, topology)?;
-        s.start_at(agent, scale);
-        // Flags given explicitly still win over the adaptation's budget.
-        if let Some(g) = args.generations {
-            s.generations = g;
-        }
-        if let Some(sigma) = args.sigma0 {
-            s.sigma0 = sigma;
-        }
-        if let Some(n) = args.selection_placements {
-            s.selection_placements = n;
-        }
     }
     if s.population < 2 {
         bail!("--population {}: CMA-ES needs at least 2", s.population);
@@ -483,6 +474,32 @@ mod tests {
             assert_eq!(settings.selection_placements, 4);
             assert_eq!(settings, c.settings(id).unwrap(), "{train}");
         }
+        // Flags given explicitly win over the adaptation's budget.
+        let words = [
+            "train",
+            "--participant",
+            "A",
+            "--preset",
+            "quick",
+            "--start",
+            name,
+        ];
+        let more = [
+            "--sigma0",
+            "0.3",
+            "--generations",
+            "5",
+            "--selection-placements",
+            "1",
+        ];
+        let args = Train::try_parse_from(words.iter().chain(&more).chain(&["--out", "x"]))
+            .unwrap()
+            .args;
+        let s = settings(&args).unwrap();
+        assert_eq!(
+            (s.sigma0, s.generations, s.selection_placements),
+            (0.3, 5, 1)
+        );
         // F at paper scale: 300 generations (2 channels), A: 250.
         let c = config(Scale::Paper, Overrides::default());
         let f = AgentId {
