@@ -9,6 +9,7 @@
 //! `iemgmax` is the recipe's: the 95th percentile of participant P's DATASET frames (EMG
 //! seed 1), exactly as `myogrip train --participant P --dataset DATASET` calibrates.
 use anyhow::{anyhow, bail};
+use myogrip_shared::joints::TOUCH_COUNT;
 use myogrip_shared::model::{MAX_MODEL_BYTES, Model};
 use myogrip_world::emg_data::source::{DEFAULT_EMG_SEED, EmgSource, base_params};
 use myogrip_world::emg_data::{Dataset, Participant, prepare};
@@ -21,7 +22,7 @@ fn main() -> anyhow::Result<()> {
     let bytes = std::fs::read(model)?;
     let mut model = Model::decode(&bytes).map_err(|e| anyhow!("{model}: {e}"))?;
     let rec = EmgSource::synthetic(Participant::parse(participant)?, DEFAULT_EMG_SEED).load()?;
-    if usize::from(rec.channels) + 5 != usize::from(model.topology.inputs) {
+    if usize::from(rec.channels) + TOUCH_COUNT != usize::from(model.topology.inputs) {
         bail!(
             "participant {participant} has {} channels; the model another count",
             rec.channels
