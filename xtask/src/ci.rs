@@ -73,6 +73,7 @@ pub fn run() -> Result<()> {
             "20000",
         ]))
     });
+    step("mpi", &mut || crate::mpi::run(&["check".to_owned()]));
     step("build-nostd", &mut || nostd::run().map(|_| ()));
     for board in fw::BOARDS {
         step(board.ci_step, &mut || fw::build(board, true).map(|_| ()));

@@ -6,6 +6,7 @@ mod ci;
 mod demo;
 mod fuzz;
 mod fw;
+mod mpi;
 mod nostd;
 mod setup;
 mod sh;
@@ -28,6 +29,8 @@ commands:
   sil           SIL tests over vcan0, each test binary in its own boot of the vcan VM
   fuzz          build the fuzz targets (fuzz/), replay their corpus, fuzz each briefly
                 (`--run-secs N`, default 10)
+  mpi           `mpi check`: the `mpi` feature built and linted, `mpirun -n 3` training and Table 3
+                byte-compared with one process, a killed rank resumed; `mpi bench`: 1-3 ranks
   soup          the third-party components of the firmware image and the CLI into
                 docs/soup.md (`--check`: fail if it is out of date)
   demo          the main job: real EMG features, a quick training from scratch, its evaluation,
@@ -45,6 +48,7 @@ fn main() -> ExitCode {
         Some("sil") => sil::run(&args[1..]),
         Some("fuzz") => fuzz::run(&args[1..]),
         Some("soup") => soup::run(&args[1..]),
+        Some("mpi") => mpi::run(&args[1..]),
         Some("-h" | "--help" | "help") => {
             print!("{USAGE}");
             Ok(())

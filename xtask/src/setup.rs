@@ -9,6 +9,8 @@
 //! - installing Debian's `qemu-system-arm` would remove the machine's `qemu-utils`, so it is
 //!   unpacked into the tool cache instead and only its libraries are installed.
 //! - the vcan VM of `cargo xtask sil` (x86 QEMU, busybox, Debian's kernel): `sil::vm::ensure`.
+//! - Debian's Open MPI (`openmpi-bin`, `libopenmpi-dev`) and `libclang-dev` (rsmpi's
+//!   bindgen), for `myogrip`'s `mpi` feature and `cargo xtask mpi` (docs/cluster.md);
 //! - Debian's `chromium`, for the replay stills and their browser test
 //!   (`host/cli/tests/replay_cli.rs`); WebGL comes from the SwiftShader it ships.
 use std::path::{Path, PathBuf};
@@ -38,6 +40,7 @@ pub fn run() -> Result<()> {
     ensure_debian_rust(&mut apt)?;
     ensure_qemu_arm(&mut apt)?;
     ensure_chromium(&mut apt)?;
+    ensure_mpi(&mut apt)?;
     ensure_defmt_print()?;
     ensure_cargo_fuzz()?;
     crate::sil::vm::ensure(&mut apt)?;
@@ -224,6 +227,33 @@ fn ensure_chromium(apt: &mut Apt) -> Result<()> {
     apt.install(&["chromium"])?;
     if !chromium_ready() {
         bail!("chromium was installed but {CHROMIUM} --version does not run");
+    }
+    Ok(())
+}
+
+/// What the `mpi` feature builds against and `mpirun` runs with.
+const MPI_PACKAGES: &[&str] = &["openmpi-bin", "libopenmpi-dev", "libclang-dev"];
+
+fn mpi_ready() -> bool {
+    let launcher = sh::output(Command::new("mpirun").arg("--version")).is_some();
+    let headers = sh::output(Command::new("mpicc").arg("--showme:incdirs")).is_some();
+    let libclang = sh::output(Command::new("ldconfig").arg("-p"))
+        .is_some_and(|libs| libs.contains("libclang"));
+    launcher && headers && libclang
+}
+
+fn ensure_mpi(apt: &mut Apt) -> Result<()> {
+    if mpi_ready() {
+        println!("setup: Open MPI and libclang are installed");
+        return Ok(());
+    }
+    println!("setup: installing Debian's Open MPI and libclang (the `mpi` feature)");
+    apt.install(MPI_PACKAGES)?;
+    if !mpi_ready() {
+        bail!(
+            "{} were installed but mpirun, mpicc or libclang is missing",
+            MPI_PACKAGES.join(", ")
+        );
     }
     Ok(())
 }

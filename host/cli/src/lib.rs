@@ -14,6 +14,7 @@ pub mod features;
 pub mod flash;
 pub mod keys;
 pub mod model;
+pub mod ranks;
 pub mod replay;
 pub mod reproduce;
 pub mod train;
@@ -64,25 +65,33 @@ enum Command {
 
 pub fn main() -> ExitCode {
     let cli = Cli::parse();
-    let result = match cli.command {
-        Command::Features(args) => features::run(&args),
-        Command::Model(cmd) => model::run(&cmd),
-        Command::Vectors(args) => vectors::run(&args),
-        Command::ExportMjcf(args) => bench::export_mjcf(&args),
-        Command::Bench(cmd) => bench::run_bench(&cmd),
-        Command::Train(args) => train::run(&args),
-        Command::Eval(args) => eval::run(&args),
-        Command::Keys(cmd) => keys::run(&cmd),
-        Command::Sign(args) => keys::sign(&args),
-        Command::Flash(args) => flash::run(&args),
-        Command::ReplayStill(args) => replay::still(&args),
-        Command::Reproduce(cmd) => reproduce::run(&cmd),
-    };
+    let result = ranks::join().and_then(|cluster| run(cli.command, cluster));
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(err) => {
             eprintln!("error: {err:#}");
             ExitCode::FAILURE
         }
+    }
+}
+
+fn run(
+    command: Command,
+    cluster: std::rc::Rc<dyn myogrip_train::cluster::Cluster>,
+) -> anyhow::Result<()> {
+    let solo = |name: &str| ranks::refuse(name, &*cluster);
+    match command {
+        Command::Train(args) => train::run(&args, cluster),
+        Command::Reproduce(cmd) => reproduce::run(&cmd, &*cluster),
+        Command::Features(args) => solo("features").and_then(|()| features::run(&args)),
+        Command::Model(cmd) => solo("model").and_then(|()| model::run(&cmd)),
+        Command::Vectors(args) => solo("vectors").and_then(|()| vectors::run(&args)),
+        Command::ExportMjcf(args) => solo("export-mjcf").and_then(|()| bench::export_mjcf(&args)),
+        Command::Bench(cmd) => solo("bench").and_then(|()| bench::run_bench(&cmd)),
+        Command::Eval(args) => solo("eval").and_then(|()| eval::run(&args)),
+        Command::Keys(cmd) => solo("keys").and_then(|()| keys::run(&cmd)),
+        Command::Sign(args) => solo("sign").and_then(|()| keys::sign(&args)),
+        Command::Flash(args) => solo("flash").and_then(|()| flash::run(&args)),
+        Command::ReplayStill(args) => solo("replay-still").and_then(|()| replay::still(&args)),
     }
 }

@@ -4,6 +4,7 @@ use std::path::PathBuf;
 use anyhow::Context;
 use clap::{Args, Subcommand};
 
+use myogrip_train::cluster::Cluster;
 use myogrip_train::conventional::classifier::Training;
 use myogrip_train::reproduce::all::{self, AllConfig};
 use myogrip_train::reproduce::config::{Config, Overrides, StartFile};
@@ -108,11 +109,20 @@ fn parse_participant(text: &str) -> Result<Participant, String> {
     Participant::parse(text).map_err(|e| e.to_string())
 }
 
-pub fn run(cmd: &ReproduceCommand) -> anyhow::Result<()> {
+/// Every rank runs the same command: Table 3 spreads its agents over the ranks, Table 4
+/// runs on rank 0 (docs/cluster.md).
+pub fn run(cmd: &ReproduceCommand, cluster: &dyn Cluster) -> anyhow::Result<()> {
     match cmd {
-        ReproduceCommand::Table3(args) => run_table3(args),
+        ReproduceCommand::Table3(args) => run_table3(args, cluster),
+        ReproduceCommand::Table4(args) if cluster.size() > 1 => {
+            if cluster.rank() != 0 {
+                return Ok(());
+            }
+            eprintln!("note: Table 4 runs on rank 0 alone (docs/cluster.md)");
+            run_table4(args)
+        }
         ReproduceCommand::Table4(args) => run_table4(args),
-        ReproduceCommand::All(args) => run_all(args),
+        ReproduceCommand::All(args) => run_all(args, cluster),
     }
 }
 
@@ -172,6 +182,7 @@ fn finish(ending: Ending, files: &[&str], out: &std::path::Path) -> anyhow::Resu
             eprintln!("wrote {} in {}", files.join(", "), out.display());
             Ok(())
         }
+        Ending::OtherRank => Ok(()),
         Ending::Interrupted { agent } => {
             eprintln!(
                 "stopped while training agent {agent}; run the same command again to continue"
@@ -181,7 +192,7 @@ fn finish(ending: Ending, files: &[&str], out: &std::path::Path) -> anyhow::Resu
     }
 }
 
-fn run_table3(args: &Table3Args) -> anyhow::Result<()> {
+fn run_table3(args: &Table3Args, cluster: &dyn Cluster) -> anyhow::Result<()> {
     // As `myogrip train`; either way the checkpoints let a rerun continue.
     let stop = crate::train::stop_on_ctrl_c()?;
     let config = config(
@@ -190,7 +201,11 @@ fn run_table3(args: &Table3Args) -> anyhow::Result<()> {
         args.datasets.clone(),
     )?;
     let files = [table3::JSON_FILE, table3::MARKDOWN_FILE, "Fig. 4"];
-    finish(table3::run(&config, stop)?, &files, &args.training.out)
+    finish(
+        table3::run(&config, stop, cluster)?,
+        &files,
+        &args.training.out,
+    )
 }
 
 fn run_table4(args: &Table4Args) -> anyhow::Result<()> {
@@ -202,12 +217,12 @@ fn run_table4(args: &Table4Args) -> anyhow::Result<()> {
     finish(table4::run(&config, stop)?, &files, &args.training.out)
 }
 
-fn run_all(args: &AllArgs) -> anyhow::Result<()> {
+fn run_all(args: &AllArgs, cluster: &dyn Cluster) -> anyhow::Result<()> {
     let stop = crate::train::stop_on_ctrl_c()?;
     let t = &args.table3;
     let table3 = config(&t.training, t.participants.clone(), t.datasets.clone())?;
     let table4 = table4_config(table3.clone(), None, &args.flight);
     let config = AllConfig { table3, table4 };
     let files = [all::MARKDOWN_FILE, all::HTML_FILE];
-    finish(all::run(&config, stop)?, &files, &t.training.out)
+    finish(all::run(&config, stop, cluster)?, &files, &t.training.out)
 }

@@ -1,5 +1,6 @@
 //! `myogrip train`: evolve a controller (see [`myogrip_train::run`]).
 use std::path::PathBuf;
+use std::rc::Rc;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Duration;
@@ -11,6 +12,7 @@ use myogrip_shared::emg::CalibrationStatistic;
 use myogrip_shared::model::TimeBase;
 use myogrip_shared::network::{Topology, Wiring};
 
+use myogrip_train::cluster::{self, Cluster, Traffic};
 use myogrip_train::cmaes::Variant;
 use myogrip_train::run::outputs::parse_calibration;
 use myogrip_train::run::start::StartAgent;
@@ -258,50 +260,28 @@ pub(crate) fn stop_on_ctrl_c() -> anyhow::Result<Arc<AtomicBool>> {
     Ok(stop)
 }
 
-pub fn run(args: &TrainArgs) -> anyhow::Result<()> {
-    let sign_key = args
-        .sign_key
-        .as_deref()
-        .map(myogrip_keys::read_signing_key)
-        .transpose()?;
-    let stop = stop_on_ctrl_c()?;
-    let mut progress = Bar::new(args.quiet);
-    let (dir, ending) = if let Some(dir) = &args.resume {
-        let run = Run {
-            dir: dir.clone(),
-            threads: args.threads,
-            stop: stop.clone(),
-        };
-        let changes = Resume {
-            generations: args.generations,
-            selection_placements: args.selection_placements,
-        };
-        (dir.clone(), run.resume(changes, &mut progress)?)
-    } else {
-        let dir = args
-            .out
-            .clone()
-            .expect("clap requires --out without --resume");
-        let settings = settings(args)?;
-        eprintln!(
-            "training on {}, dataset {} (held out: {}), {:?} time base, λ = {}, {} generations, \
-             seed {}, {:?} CMA-ES",
-            settings.emg.describe(),
-            settings.dataset,
-            3 - settings.dataset,
-            settings.time_base,
-            settings.population,
-            settings.generations,
-            settings.seed,
-            settings.variant
-        );
-        let run = Run {
-            dir: dir.clone(),
-            threads: args.threads,
-            stop: stop.clone(),
-        };
-        (dir.clone(), run.start(settings, &mut progress)?)
-    };
+/// On rank 0 (or alone) the run; on any other rank of an MPI job its share of every
+/// generation's episodes (docs/cluster.md).
+pub fn run(args: &TrainArgs, cluster: Rc<dyn Cluster>) -> anyhow::Result<()> {
+    if cluster.rank() != 0 {
+        return cluster::serve(&*cluster, args.threads);
+    }
+    let trained = (|| {
+        // A bad key fails before the training, not after it.
+        let sign_key = args
+            .sign_key
+            .as_deref()
+            .map(myogrip_keys::read_signing_key)
+            .transpose()?;
+        anyhow::Ok((sign_key, train(args, &cluster)?))
+    })();
+    // The other ranks wait for rank 0's next job, whether the run finished or failed.
+    let ended = cluster::end(&*cluster);
+    let (sign_key, (dir, ending, spread)) = trained?;
+    ended?;
+    if cfg!(feature = "mpi") {
+        println!("{}", spread.json(&*cluster, args.threads));
+    }
     match ending {
         Ending::Finished => {
             eprintln!(
@@ -329,6 +309,109 @@ pub fn run(args: &TrainArgs) -> anyhow::Result<()> {
             );
             std::process::exit(130);
         }
+    }
+}
+
+/// The run in `args`' directory, with its episodes spread over `cluster`.
+fn train(args: &TrainArgs, cluster: &Rc<dyn Cluster>) -> anyhow::Result<(PathBuf, Ending, Spread)> {
+    let stop = stop_on_ctrl_c()?;
+    let mut progress = Spread::new(Bar::new(args.quiet), cluster.clone());
+    let (dir, ending) = if let Some(dir) = &args.resume {
+        let run = Run {
+            cluster: cluster.clone(),
+            ..Run::new(dir.clone(), args.threads, stop.clone())
+        };
+        let changes = Resume {
+            generations: args.generations,
+            selection_placements: args.selection_placements,
+        };
+        (dir.clone(), run.resume(changes, &mut progress)?)
+    } else {
+        let dir = args
+            .out
+            .clone()
+            .expect("clap requires --out without --resume");
+        let settings = settings(args)?;
+        eprintln!(
+            "training on {}, dataset {} (held out: {}), {:?} time base, λ = {}, {} generations, \
+             seed {}, {:?} CMA-ES",
+            settings.emg.describe(),
+            settings.dataset,
+            3 - settings.dataset,
+            settings.time_base,
+            settings.population,
+            settings.generations,
+            settings.seed,
+            settings.variant
+        );
+        let run = Run {
+            cluster: cluster.clone(),
+            ..Run::new(dir.clone(), args.threads, stop.clone())
+        };
+        (dir.clone(), run.start(settings, &mut progress)?)
+    };
+    Ok((dir, ending, progress))
+}
+
+/// The run's progress, and under several ranks what each generation moved between them.
+struct Spread {
+    bar: Bar,
+    cluster: Rc<dyn Cluster>,
+    last: Traffic,
+    /// Per generation of this invocation: rank 0's evaluation time and traffic.
+    generations: Vec<(f64, Traffic)>,
+}
+
+impl Spread {
+    fn new(bar: Bar, cluster: Rc<dyn Cluster>) -> Spread {
+        let last = cluster.traffic();
+        Spread {
+            bar,
+            cluster,
+            last,
+            generations: Vec::new(),
+        }
+    }
+
+    /// One JSON line: the means over this invocation's generations after its first (which
+    /// also carries building the worlds on every rank), or over its only one.
+    fn json(&self, cluster: &dyn Cluster, threads: usize) -> serde_json::Value {
+        let steady = match self.generations.as_slice() {
+            [only] => std::slice::from_ref(only),
+            all => all.get(1..).unwrap_or_default(),
+        };
+        // None (null) for a run that trained no generation.
+        let mean = |f: fn(&(f64, Traffic)) -> f64| {
+            (!steady.is_empty()).then(|| steady.iter().map(f).sum::<f64>() / steady.len() as f64)
+        };
+        serde_json::json!({
+            "cluster": {
+                "ranks": cluster.size(),
+                "threads_per_rank": threads,
+                "generations": self.generations.len(),
+                "eval_s_per_generation": mean(|g| g.0),
+                "comm_s_per_generation": mean(|g| g.1.comm_s),
+                "bytes_per_generation": mean(|g| (g.1.bytes_sent + g.1.bytes_received) as f64),
+            }
+        })
+    }
+}
+
+impl Progress for Spread {
+    fn start(&mut self, done: u64, total: u64) {
+        self.bar.start(done, total);
+    }
+    fn generation(&mut self, row: &LogRow) {
+        let now = self.cluster.traffic();
+        self.generations.push((row.eval_s, now.since(self.last)));
+        self.last = now;
+        self.bar.generation(row);
+    }
+    fn message(&mut self, text: &str) {
+        self.bar.message(text);
+    }
+    fn finish(&mut self) {
+        self.bar.finish();
     }
 }
 

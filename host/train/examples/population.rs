@@ -14,11 +14,7 @@ fn main() -> anyhow::Result<()> {
     let (Some(dir), Some(out)) = (args.next(), args.next()) else {
         anyhow::bail!("usage: population RUN OUT");
     };
-    let run = Run {
-        dir,
-        threads: 1,
-        stop: Default::default(),
-    };
+    let run = Run::new(dir, 1, Default::default());
     let models = run.population_models()?;
     std::fs::create_dir_all(&out).with_context(|| format!("creating {}", out.display()))?;
     for (i, bytes) in models.iter().enumerate() {

@@ -7,6 +7,7 @@
 //! `conventional` on `evaluate`; `run` on `cmaes`; `reproduce` on `run`, `evaluate` and
 //! `conventional`.
 #![forbid(unsafe_code)]
+pub mod cluster;
 pub mod cmaes;
 pub mod conventional;
 pub mod evaluate;

@@ -22,11 +22,7 @@ fn tiny(generations: u64) -> Settings {
 }
 
 fn train(dir: &Path, settings: Settings, threads: usize) -> Ending {
-    let run = Run {
-        dir: dir.to_path_buf(),
-        threads,
-        stop: Arc::new(AtomicBool::new(false)),
-    };
+    let run = Run::new(dir.to_path_buf(), threads, Arc::new(AtomicBool::new(false)));
     run.start(settings, &mut Quiet).expect("the run succeeds")
 }
 
@@ -76,21 +72,13 @@ fn a_resumed_run_continues_bit_for_bit_and_the_log_has_one_row_per_generation() 
     train(&whole, tiny(3), 2);
     train(&split, tiny(2), 2);
     // A stop request before the next generation interrupts without a model…
-    let stopped = Run {
-        dir: split.clone(),
-        threads: 2,
-        stop: Arc::new(AtomicBool::new(true)),
-    };
+    let stopped = Run::new(split.clone(), 2, Arc::new(AtomicBool::new(true)));
     assert_eq!(
         stopped.resume(Resume::generations(3), &mut Quiet).unwrap(),
         Ending::Interrupted
     );
     // …and resuming for real finishes the third generation.
-    let run = Run {
-        dir: split.clone(),
-        threads: 1,
-        stop: Arc::new(AtomicBool::new(false)),
-    };
+    let run = Run::new(split.clone(), 1, Arc::new(AtomicBool::new(false)));
     assert_eq!(
         run.resume(Resume::generations(3), &mut Quiet).unwrap(),
         Ending::Finished
@@ -114,11 +102,7 @@ fn a_directory_with_a_run_is_not_overwritten_and_bad_checkpoints_are_named() {
     let dir = tmp("guard");
     train(&dir, tiny(1), 2);
     let model = std::fs::read(dir.join(MODEL_FILE)).unwrap();
-    let again = Run {
-        dir: dir.clone(),
-        threads: 2,
-        stop: Arc::new(AtomicBool::new(false)),
-    };
+    let again = Run::new(dir.clone(), 2, Arc::new(AtomicBool::new(false)));
     let err = again.start(tiny(1), &mut Quiet).unwrap_err().to_string();
     assert!(err.contains("already holds a run"), "{err}");
     assert_eq!(std::fs::read(dir.join(MODEL_FILE)).unwrap(), model);
@@ -144,11 +128,7 @@ fn a_finished_run_chooses_its_agent_again_on_more_placements_without_training() 
     train(&dir, tiny(1), 2);
     let first = std::fs::read(dir.join(MODEL_FILE)).unwrap();
     let rows = TrainState::read(&dir.join(CHECKPOINT_FILE)).unwrap().rows;
-    let run = Run {
-        dir: dir.clone(),
-        threads: 2,
-        stop: Arc::new(AtomicBool::new(false)),
-    };
+    let run = Run::new(dir.clone(), 2, Arc::new(AtomicBool::new(false)));
     let summary = |d: &Path| -> serde_json::Value {
         serde_json::from_slice(&std::fs::read(d.join(SUMMARY_FILE)).unwrap()).unwrap()
     };

@@ -17,6 +17,7 @@ use base64::Engine as _;
 use super::config::{Config, StartFile};
 use super::table3::{self, Ending};
 use super::table4::{self, AGENT, Table4Config};
+use crate::cluster::Cluster;
 use crate::run::{MODEL_FILE, Scale, write_atomic};
 
 pub const MARKDOWN_FILE: &str = "report.md";
@@ -33,14 +34,21 @@ pub struct AllConfig {
     pub table4: Table4Config,
 }
 
-/// Runs both parts (each skips what it finished before) and writes the report.
-pub fn run(config: &AllConfig, stop: Arc<AtomicBool>) -> anyhow::Result<Ending> {
+/// Runs both parts (each skips what it finished before) and writes the report. Under
+/// several ranks Table 3's agents are spread over them; Table 4 and the report run on
+/// rank 0 (docs/cluster.md).
+pub fn run(
+    config: &AllConfig,
+    stop: Arc<AtomicBool>,
+    cluster: &dyn Cluster,
+) -> anyhow::Result<Ending> {
     let wall = Instant::now();
     let out = config.table3.out.clone();
     let mut t3 = config.table3.clone();
     t3.out = out.join(TABLE3_DIR);
-    if let e @ Ending::Interrupted { .. } = table3::run(&t3, stop.clone())? {
-        return Ok(e);
+    match table3::run(&t3, stop.clone(), cluster)? {
+        Ending::Written => {}
+        other => return Ok(other),
     }
     let mut t4 = config.table4.clone();
     t4.agent.out = out.join(TABLE4_DIR);

@@ -21,11 +21,12 @@ use myogrip_world::emg_data::source::EmgSource;
 use myogrip_world::episode::fitness::theta_sum_deg;
 use myogrip_world::physics::{WorldConfig, objects};
 use myogrip_world::world::Sensors;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use super::config::{AgentId, Config, Overrides, POSITIONS};
 use super::training::{Trained, train_agent};
 use super::{figure, report, wilcoxon};
+use crate::cluster::{self, Cluster};
 use crate::evaluate::{Pickup, pickups, summarise};
 use crate::run::outputs::StartModel;
 use crate::run::{MODEL_FILE, Scale, write_atomic};
@@ -43,6 +44,8 @@ pub enum Ending {
     Written,
     /// Ctrl-C during this agent's training: its checkpoint is on disk.
     Interrupted { agent: String },
+    /// A rank other than 0 did its share; rank 0 writes the files.
+    OtherRank,
 }
 
 /// `table3.json`.
@@ -95,7 +98,13 @@ pub struct WilcoxonRow {
 }
 
 /// Trains what is missing, evaluates every agent and writes the table, report and figures.
-pub fn run(config: &Config, stop: Arc<AtomicBool>) -> anyhow::Result<Ending> {
+/// Under several ranks every rank calls this with the same arguments; rank 0 writes the
+/// files, the others return [`Ending::OtherRank`].
+pub fn run(
+    config: &Config,
+    stop: Arc<AtomicBool>,
+    cluster: &dyn Cluster,
+) -> anyhow::Result<Ending> {
     let wall = Instant::now();
     if config.participants.is_empty() || config.datasets.is_empty() {
         bail!("no agents: give at least one participant and one dataset");
@@ -106,32 +115,27 @@ pub fn run(config: &Config, stop: Arc<AtomicBool>) -> anyhow::Result<Ending> {
     if config.overrides.population.is_some_and(|p| p < 2) {
         bail!("--population: CMA-ES needs at least 2");
     }
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(config.threads)
-        .build()?;
     let agents = config.agents();
-    let mut trained_s = Vec::new();
-    let mut results = Vec::new();
-    for (i, &id) in agents.iter().enumerate() {
-        let started = Instant::now();
-        let Some(how) = train_agent(config, id, &stop)? else {
-            return Ok(Ending::Interrupted { agent: id.label() });
-        };
-        let result = pool.install(|| evaluate(config, id))?;
-        if !matches!(how, Trained::Before) {
-            trained_s.push(started.elapsed().as_secs_f64());
-        }
-        let left = agents[i + 1..]
-            .iter()
-            .filter(|a| !config.out.join(a.dir()).join(MODEL_FILE).exists())
-            .count();
-        let progress = format!("agent {} ({}/{})", id.label(), i + 1, agents.len());
-        eprintln!(
-            "{progress}: {}",
-            progress_line(&how, &result, &trained_s, left)
-        );
-        results.push(result);
+    let mine = train_and_evaluate_share(config, &agents, &stop, cluster);
+    let shares = cluster::gather(cluster, mine)?;
+    if cluster.rank() != 0 {
+        return Ok(Ending::OtherRank);
     }
+    let mut results: Vec<Option<AgentResult>> = vec![None; agents.len()];
+    for share in shares {
+        match share {
+            Share::Interrupted { agent } => return Ok(Ending::Interrupted { agent }),
+            Share::Agents(list) => {
+                for (i, wire) in list {
+                    results[i] = Some(wire.into());
+                }
+            }
+        }
+    }
+    let results: Vec<AgentResult> = results
+        .into_iter()
+        .collect::<Option<_>>()
+        .context("internal: an agent was assigned to no rank")?;
     let mut table = Table3 {
         scale: config.scale,
         wall_s: 0.0,
@@ -155,6 +159,123 @@ pub fn run(config: &Config, stop: Arc<AtomicBool>) -> anyhow::Result<Ending> {
         report::markdown(&table).as_bytes(),
     )?;
     Ok(Ending::Written)
+}
+
+/// What one rank of a reproduction returns: its agents' results by agent index, or the
+/// agent that Ctrl-C stopped.
+#[derive(Debug, Serialize, Deserialize)]
+enum Share {
+    Agents(Vec<(usize, AgentWire)>),
+    Interrupted { agent: String },
+}
+
+/// Trains and evaluates the agents of this rank: agent i on rank i mod size, each with the
+/// rank's own threads (docs/cluster.md).
+fn train_and_evaluate_share(
+    config: &Config,
+    agents: &[AgentId],
+    stop: &Arc<AtomicBool>,
+    cluster: &dyn Cluster,
+) -> anyhow::Result<Share> {
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(config.threads)
+        .build()?;
+    let mine: Vec<usize> = (0..agents.len())
+        .filter(|i| i % cluster.size() == cluster.rank())
+        .collect();
+    let mut trained_s = Vec::new();
+    let mut results = Vec::new();
+    for (k, &i) in mine.iter().enumerate() {
+        let id = agents[i];
+        let started = Instant::now();
+        let Some(how) = train_agent(config, id, stop)? else {
+            return Ok(Share::Interrupted { agent: id.label() });
+        };
+        let result = pool.install(|| evaluate(config, id))?;
+        if !matches!(how, Trained::Before) {
+            trained_s.push(started.elapsed().as_secs_f64());
+        }
+        let left = mine[k + 1..]
+            .iter()
+            .filter(|&&j| !config.out.join(agents[j].dir()).join(MODEL_FILE).exists())
+            .count();
+        let mut progress = format!("agent {} ({}/{})", id.label(), i + 1, agents.len());
+        if cluster.size() > 1 {
+            progress += &format!(" on rank {}", cluster.rank());
+        }
+        eprintln!(
+            "{progress}: {}",
+            progress_line(&how, &result, &trained_s, left)
+        );
+        results.push((i, AgentWire::from(result)));
+    }
+    Ok(Share::Agents(results))
+}
+
+/// [`AgentResult`] as it travels between ranks: with what the JSON leaves out.
+#[derive(Debug, Serialize, Deserialize)]
+struct AgentWire {
+    participant: String,
+    dataset: u8,
+    model: String,
+    objects: Vec<ObjectWire>,
+}
+
+#[derive(Debug, Serialize, Deserialize)]
+struct ObjectWire {
+    name: String,
+    positions_tried: u32,
+    positions_succeeded: u32,
+    positions_succeeded_paper_rule: u32,
+    success: bool,
+    angles: Vec<[f32; JOINT_COUNT]>,
+    theta_sums: (f64, f64),
+}
+
+impl From<AgentResult> for AgentWire {
+    fn from(a: AgentResult) -> AgentWire {
+        AgentWire {
+            participant: a.participant,
+            dataset: a.dataset,
+            model: a.model,
+            objects: a
+                .objects
+                .into_iter()
+                .map(|o| ObjectWire {
+                    name: o.name,
+                    positions_tried: o.positions_tried,
+                    positions_succeeded: o.positions_succeeded,
+                    positions_succeeded_paper_rule: o.positions_succeeded_paper_rule,
+                    success: o.success,
+                    angles: o.angles,
+                    theta_sums: o.theta_sums,
+                })
+                .collect(),
+        }
+    }
+}
+
+impl From<AgentWire> for AgentResult {
+    fn from(a: AgentWire) -> AgentResult {
+        AgentResult {
+            participant: a.participant,
+            dataset: a.dataset,
+            model: a.model,
+            objects: a
+                .objects
+                .into_iter()
+                .map(|o| ObjectRow {
+                    name: o.name,
+                    positions_tried: o.positions_tried,
+                    positions_succeeded: o.positions_succeeded,
+                    positions_succeeded_paper_rule: o.positions_succeeded_paper_rule,
+                    success: o.success,
+                    angles: o.angles,
+                    theta_sums: o.theta_sums,
+                })
+                .collect(),
+        }
+    }
 }
 
 /// The agent's pickups of the training objects on the other dataset's sequence 2.

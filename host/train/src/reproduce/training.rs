@@ -41,11 +41,7 @@ pub(super) fn train_agent(
     if finished {
         return Ok(Some(Trained::Before));
     }
-    let run = Run {
-        dir: dir.clone(),
-        threads: config.threads,
-        stop: stop.clone(),
-    };
+    let run = Run::new(dir.clone(), config.threads, stop.clone());
     std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
     let mut notes = Notes(dir.join(NOTES_FILE));
     let started = Instant::now();

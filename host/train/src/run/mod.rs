@@ -16,6 +16,7 @@ pub mod start;
 pub mod state;
 
 use std::path::{Path, PathBuf};
+use std::rc::Rc;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
@@ -26,6 +27,7 @@ use myogrip_shared::model::TimeBase;
 use myogrip_shared::network::{MAX_HIDDEN, Topology, Wiring};
 use serde::{Deserialize, Serialize};
 
+use crate::cluster::{self, Cluster, Job, Solo};
 use crate::cmaes::{CmaConfig, StopCriteria, Variant};
 use myogrip_world::agent::weights_f32;
 use myogrip_world::emg_data::source::{self, EmgSource};
@@ -251,12 +253,37 @@ impl Progress for Quiet {
 /// A run in a directory.
 pub struct Run {
     pub dir: PathBuf,
+    /// Worker threads of this process (0: one per core).
     pub threads: usize,
     /// Set by Ctrl-C: the run stops after the generation in progress.
     pub stop: Arc<AtomicBool>,
+    /// The processes the episodes are spread over; this one is rank 0 (the others
+    /// [`cluster::serve`]).
+    pub cluster: Rc<dyn Cluster>,
 }
 
 impl Run {
+    /// A run in `dir` on this process alone.
+    pub fn new(dir: PathBuf, threads: usize, stop: Arc<AtomicBool>) -> Run {
+        Run {
+            dir,
+            threads,
+            stop,
+            cluster: Rc::new(Solo),
+        }
+    }
+
+    /// The run's worlds, built here and on every other rank.
+    fn prepare(&self, settings: &Settings) -> anyhow::Result<Prepared> {
+        let prepared = Prepared::new(settings, self.threads)?;
+        let cluster = &*self.cluster;
+        if cluster.size() > 1 {
+            cluster::broadcast(cluster, Some(&Job::Prepare(Box::new(settings.clone()))))?;
+            cluster::gather(cluster, Ok(()))?;
+        }
+        Ok(prepared)
+    }
+
     /// Starts a new run in `dir` (created; refuses a directory that already holds a run).
     pub fn start(&self, settings: Settings, progress: &mut dyn Progress) -> anyhow::Result<Ending> {
         if self.dir.join(CHECKPOINT_FILE).exists() || self.dir.join(MODEL_FILE).exists() {
@@ -267,7 +294,7 @@ impl Run {
         }
         std::fs::create_dir_all(&self.dir)
             .with_context(|| format!("creating {}", self.dir.display()))?;
-        let prepared = Prepared::new(&settings, self.threads)?;
+        let prepared = self.prepare(&settings)?;
         let mean0 = match &settings.start {
             Some(agent) => prepared.encoding.encode(&agent.weights),
             None => vec![0.0; prepared.pool.topology().param_count()],
@@ -287,7 +314,7 @@ impl Run {
             state.settings.selection_placements = n;
         }
         outputs::truncate_log(&self.dir.join(LOG_FILE), state.rows.len())?;
-        let prepared = Prepared::new(&state.settings, self.threads)?;
+        let prepared = self.prepare(&state.settings)?;
         self.go(state, &prepared, progress)
     }
 
@@ -327,13 +354,13 @@ impl Run {
                 let g = u32::try_from(cma.generation()).unwrap_or(u32::MAX);
                 prepared
                     .pool
-                    .place_objects(TRAINING_PLACEMENTS.saturating_add(g));
+                    .place_objects_on(&*self.cluster, TRAINING_PLACEMENTS.saturating_add(g))?;
             }
             let ask = Instant::now();
             let population = cma.ask().to_vec();
             let ask_s = ask.elapsed().as_secs_f64();
             let eval = Instant::now();
-            let scored = prepared.pool.training(&population)?;
+            let scored = prepared.pool.training_on(&*self.cluster, &population)?;
             let eval_s = eval.elapsed().as_secs_f64();
             // CMA-ES minimises; the paper's fitness is maximised.
             let losses: Vec<f64> = scored.iter().map(|s| -s.total).collect();
@@ -388,8 +415,9 @@ impl Run {
         }
         let mut heldout = vec![0.0; candidates.len()];
         for placement in selection_placements(state.settings.selection_placements) {
-            prepared.pool.place_objects(placement);
-            for (sum, f) in heldout.iter_mut().zip(prepared.pool.heldout(&candidates)?) {
+            prepared.pool.place_objects_on(&*self.cluster, placement)?;
+            let values = prepared.pool.heldout_on(&*self.cluster, &candidates)?;
+            for (sum, f) in heldout.iter_mut().zip(values) {
                 *sum += f;
             }
         }
@@ -433,8 +461,8 @@ impl Resume {
 }
 
 /// What a run builds once from its settings.
-struct Prepared {
-    pool: FitnessPool,
+pub(crate) struct Prepared {
+    pub(crate) pool: FitnessPool,
     encoding: encoding::Encoding,
 }
 
@@ -450,7 +478,7 @@ impl Prepared {
         )
     }
 
-    fn new(settings: &Settings, threads: usize) -> anyhow::Result<Prepared> {
+    pub(crate) fn new(settings: &Settings, threads: usize) -> anyhow::Result<Prepared> {
         let rec = settings.emg.load()?;
         let base = source::base_params(&rec);
         let dataset = Dataset::from_number(settings.dataset)?;

@@ -10,14 +10,15 @@ use std::sync::Mutex;
 use anyhow::anyhow;
 use myogrip_shared::network::Topology;
 use myogrip_world::agent::QuantizedAgent;
-use myogrip_world::emg_data::{EmgInputs, PreparedEmg};
-use myogrip_world::episode::{ResetWorld, individual_fitness, run_episode};
+use myogrip_world::emg_data::PreparedEmg;
+use myogrip_world::episode::{ResetWorld, run_episode};
 use myogrip_world::physics::objects::ObjectSpec;
 use myogrip_world::physics::{HandWorld, WorldConfig};
 use myogrip_world::schedule::Env;
 use myogrip_world::target_loss::TargetLoss;
 
 use super::encoding::Encoding;
+use crate::cluster::{self, Cluster, Job, Solo};
 use crate::cmaes::ParallelEvaluator;
 
 /// One worker's worlds.
@@ -70,6 +71,10 @@ pub struct Scored {
     /// Per training object: the mean over its training placements.
     pub env2: Vec<f64>,
 }
+
+/// One rank's share of a job: [`FitnessPool::training_block`] or
+/// [`FitnessPool::heldout_block`].
+type Block = fn(&FitnessPool, &[Vec<f64>], &dyn Cluster) -> anyhow::Result<Vec<f64>>;
 
 /// Evaluates individuals of one topology on a fixed thread pool.
 pub struct FitnessPool {
@@ -159,34 +164,133 @@ impl FitnessPool {
         }
     }
 
+    /// [`FitnessPool::place_objects`] here and on every other rank of `cluster` (rank 0).
+    pub fn place_objects_on(
+        &self,
+        cluster: &dyn Cluster,
+        position_index: u32,
+    ) -> anyhow::Result<()> {
+        if cluster.size() > 1 {
+            cluster::broadcast(cluster, Some(&Job::Place(position_index)))?;
+        }
+        self.place_objects(position_index);
+        Ok(())
+    }
+
     /// The training fitness of every individual, in population order.
     pub fn training(&self, population: &[Vec<f64>]) -> anyhow::Result<Vec<Scored>> {
-        self.map(population, |w, x| {
-            let controller = self.controller(x)?;
-            let f = individual_fitness(
-                &controller,
-                &self.emg.env1,
-                &self.emg.env2,
-                &mut w.env1,
-                &mut w.env2,
-            )?;
-            let env2: Vec<f64> = f.env2.chunks(self.placements.len()).map(mean).collect();
-            Ok(Scored {
-                total: f.env1 + env2.iter().sum::<f64>(),
-                env1: f.env1,
-                env2,
+        self.training_on(&Solo, population)
+    }
+
+    /// [`FitnessPool::training`] with the episodes spread over `cluster`'s ranks (rank 0;
+    /// the others [`cluster::serve`]).
+    pub fn training_on(
+        &self,
+        cluster: &dyn Cluster,
+        population: &[Vec<f64>],
+    ) -> anyhow::Result<Vec<Scored>> {
+        let values = self.spread(cluster, population, Job::Training, Self::training_block)?;
+        let per = self.training_episodes();
+        Ok(values
+            .chunks(per)
+            .map(|v| {
+                let env2: Vec<f64> = v[1..].chunks(self.placements.len()).map(mean).collect();
+                Scored {
+                    total: v[0] + env2.iter().sum::<f64>(),
+                    env1: v[0],
+                    env2,
+                }
             })
-        })
+            .collect())
     }
 
     /// Σ over the training objects of the environment-2 fitness on the held-out dataset's
     /// sequence 2: how the final agent is chosen (docs/method.md §6.11).
     pub fn heldout(&self, population: &[Vec<f64>]) -> anyhow::Result<Vec<f64>> {
-        self.map(population, |w, x| {
+        self.heldout_on(&Solo, population)
+    }
+
+    /// [`FitnessPool::heldout`] spread over `cluster`'s ranks, as [`FitnessPool::training_on`].
+    pub fn heldout_on(
+        &self,
+        cluster: &dyn Cluster,
+        population: &[Vec<f64>],
+    ) -> anyhow::Result<Vec<f64>> {
+        let values = self.spread(cluster, population, Job::Heldout, Self::heldout_block)?;
+        let per = self.heldout_episodes();
+        Ok(values
+            .chunks(per)
+            .map(|v| v.iter().fold(0.0, |sum, f| sum + f) / self.placements.len() as f64)
+            .collect())
+    }
+
+    /// This rank's block of the training episodes of `population`: individual-major,
+    /// environment 1 first, then every environment-2 world in order.
+    pub fn training_block(
+        &self,
+        population: &[Vec<f64>],
+        cluster: &dyn Cluster,
+    ) -> anyhow::Result<Vec<f64>> {
+        let per = self.training_episodes();
+        self.episodes(population, per, cluster, |w, x, e| {
             let controller = self.controller(x)?;
-            let total = env2_total(&controller, &self.emg.heldout_env2, &mut w.env2)?;
-            Ok(total / self.placements.len() as f64)
+            let mut network = controller
+                .network()
+                .map_err(|e| anyhow!("the network: {e:?}"))?;
+            let episode = if e == 0 {
+                w.env1.reset_world();
+                run_episode(&mut w.env1, &mut network, &self.emg.env1, Env::One, false)?
+            } else {
+                let world = &mut w.env2[e - 1];
+                world.reset_world();
+                run_episode(world, &mut network, &self.emg.env2, Env::Two, false)?
+            };
+            Ok(episode.fitness)
         })
+    }
+
+    /// This rank's block of the held-out episodes of `population` (individual-major).
+    pub fn heldout_block(
+        &self,
+        population: &[Vec<f64>],
+        cluster: &dyn Cluster,
+    ) -> anyhow::Result<Vec<f64>> {
+        let per = self.heldout_episodes();
+        self.episodes(population, per, cluster, |w, x, e| {
+            let controller = self.controller(x)?;
+            let mut network = controller
+                .network()
+                .map_err(|e| anyhow!("the network: {e:?}"))?;
+            let world = &mut w.env2[e];
+            world.reset_world();
+            Ok(run_episode(world, &mut network, &self.emg.heldout_env2, Env::Two, false)?.fitness)
+        })
+    }
+
+    /// Episodes per individual in training: environment 1 and every pickup.
+    fn training_episodes(&self) -> usize {
+        1 + self.heldout_episodes()
+    }
+
+    /// Episodes per individual in choosing the agent: every pickup.
+    fn heldout_episodes(&self) -> usize {
+        self.objects.len() * self.placements.len()
+    }
+
+    /// Rank 0 sends `job(population)` to the other ranks, computes its own block and
+    /// gathers theirs: every episode's value, in task order.
+    fn spread(
+        &self,
+        cluster: &dyn Cluster,
+        population: &[Vec<f64>],
+        job: fn(Vec<Vec<f64>>) -> Job,
+        block: Block,
+    ) -> anyhow::Result<Vec<f64>> {
+        if cluster.size() > 1 {
+            cluster::broadcast(cluster, Some(&job(population.to_vec())))?;
+        }
+        let mine = block(self, population, cluster);
+        Ok(cluster::gather(cluster, mine)?.concat())
     }
 
     /// The shipped controller of CMA-ES's point `x`.
@@ -195,14 +299,21 @@ impl FitnessPool {
             .map_err(|e| anyhow!("quantising an individual: {e:?}"))
     }
 
-    fn map<R: Send>(
+    /// `f(worlds, individual, episode)` for this rank's block of the `population.len() ×
+    /// per` tasks (task t: individual t / per, episode t % per), on the pool's threads,
+    /// in task order.
+    fn episodes(
         &self,
         population: &[Vec<f64>],
-        f: impl Fn(&mut Worlds, &[f64]) -> anyhow::Result<R> + Sync + Send,
-    ) -> anyhow::Result<Vec<R>> {
+        per: usize,
+        cluster: &dyn Cluster,
+        f: impl Fn(&mut Worlds, &[f64], usize) -> anyhow::Result<f64> + Sync + Send,
+    ) -> anyhow::Result<Vec<f64>> {
+        let tasks: Vec<usize> =
+            cluster::block(population.len() * per, cluster.rank(), cluster.size()).collect();
         let outside = self.worlds.len() - 1;
         self.workers
-            .map(population, |_, x| {
+            .map(&tasks, |_, &t| {
                 let slot = rayon::current_thread_index()
                     .unwrap_or(outside)
                     .min(outside);
@@ -211,7 +322,7 @@ impl FitnessPool {
                 let mut worlds = self.worlds[slot]
                     .lock()
                     .unwrap_or_else(|poison| poison.into_inner());
-                f(&mut worlds, x)
+                f(&mut worlds, &population[t / per], t % per)
             })
             .into_iter()
             .collect()
@@ -220,21 +331,4 @@ impl FitnessPool {
 
 fn mean(values: &[f64]) -> f64 {
     values.iter().sum::<f64>() / values.len() as f64
-}
-
-/// Σ over `worlds` of one environment-2 episode each on `emg`, every world reset first.
-fn env2_total(
-    controller: &QuantizedAgent,
-    emg: &EmgInputs,
-    worlds: &mut [impl ResetWorld],
-) -> anyhow::Result<f64> {
-    let mut network = controller
-        .network()
-        .map_err(|e| anyhow!("the network: {e:?}"))?;
-    let mut total = 0.0;
-    for world in worlds {
-        world.reset_world();
-        total += run_episode(world, &mut network, emg, Env::Two, false)?.fitness;
-    }
-    Ok(total)
 }
