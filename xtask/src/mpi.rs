@@ -2,10 +2,10 @@
 //! Open MPI, as root (`--allow-run-as-root --oversubscribe`: three ranks on two cores).
 //!
 //! `check` (a CI step) builds the `mpi` feature, lints it, and compares bytes: a short
-//! training and a short Table 3 under `mpirun -n 3` against one process, and a training
+//! training, Table 3 and Table 4 under `mpirun -n 3` against one process, and a training
 //! whose rank 2 is killed mid-run, which must fail naming the rank and then resume from its
 //! checkpoint to the same model. `bench` measures a short training at 1, 2 and 3 ranks of
-//! one thread each (one JSON line per rank count).
+//! one thread each and at one rank of two (one JSON line each).
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
@@ -28,6 +28,25 @@ const TRAIN: &[&str] = &[
     "--generations",
     "2",
     "--quiet",
+];
+/// A short Table 4: C-1 trained for two generations of λ 6 (spread over the ranks), then
+/// both methods at two positions of three objects (the episodes spread).
+const TABLE4: &[&str] = &[
+    "reproduce",
+    "table4",
+    "--scale",
+    "quick",
+    "--generations",
+    "2",
+    "--population",
+    "6",
+    "--positions",
+    "2",
+    "--object",
+    "Cuboid0",
+    "Sphere0",
+    "Capsule3",
+    "--no-pictures",
 ];
 /// A short Table 3: two agents of λ 6 and two generations, evaluated as usual.
 const TABLE3: &[&str] = &[
@@ -131,6 +150,7 @@ fn check() -> Result<()> {
     same_file(&one.join("model.myogrip"), &many.join("model.myogrip"))?;
 
     killed_rank_resumes(bin, &one.join("model.myogrip"))?;
+    refuses_a_one_process_command(bin)?;
 
     let t1 = scratch("table3-1")?;
     sh::run(Command::new(bin).args(TABLE3).arg("--out").arg(&t1))?;
@@ -143,21 +163,36 @@ fn check() -> Result<()> {
     for figure in ["fig4_Cuboid0.png", "fig4_Sphere2.png"] {
         same_file(&t1.join(figure), &t3.join(figure))?;
     }
+    same_table(&t1, &t3, "table3.json")?;
+
+    let t1 = scratch("table4-1")?;
+    sh::run(Command::new(bin).args(TABLE4).arg("--out").arg(&t1))?;
+    let t3 = scratch("table4-3")?;
+    sh::run(mpirun(RANKS).arg(bin).args(TABLE4).arg("--out").arg(&t3))?;
+    for file in ["agents/C-1/model.myogrip", "conventional/classifier.json"] {
+        same_file(&t1.join(file), &t3.join(file))?;
+    }
+    same_table(&t1, &t3, "table4.json")
+}
+
+/// `file` of two reproductions is the same but for its wall time and output directory.
+fn same_table(one: &Path, many: &Path, file: &str) -> Result<()> {
     ensure!(
-        table_without_wall_time(&t1)? == table_without_wall_time(&t3)?,
-        "table3.json differs between one process and {RANKS} ranks"
+        table_without_wall_time(one, file)? == table_without_wall_time(many, file)?,
+        "{file} differs between one process and {RANKS} ranks"
     );
-    println!("mpi: table3.json is the same (but its wall time) on 1 and {RANKS} ranks");
+    println!("mpi: {file} is the same (but its wall time) on 1 and {RANKS} ranks");
     Ok(())
 }
 
-/// `table3.json` without its wall time, the output directory (in the commands) as `DIR`.
-fn table_without_wall_time(dir: &Path) -> Result<serde_json::Value> {
-    let text = String::from_utf8(read(&dir.join("table3.json"))?).context("UTF-8")?;
+/// `dir/file` (JSON) without its wall time, the output directory (in the commands) as `DIR`.
+fn table_without_wall_time(dir: &Path, file: &str) -> Result<serde_json::Value> {
+    let text = String::from_utf8(read(&dir.join(file))?).context("UTF-8")?;
     let text = text.replace(dir.to_str().context("a UTF-8 path")?, "DIR");
-    let mut json: serde_json::Value = serde_json::from_str(&text).context("table3.json is JSON")?;
+    let mut json: serde_json::Value =
+        serde_json::from_str(&text).with_context(|| format!("{file} is JSON"))?;
     json.as_object_mut()
-        .context("table3.json is an object")?
+        .with_context(|| format!("{file} is an object"))?
         .remove("wall_s");
     Ok(json)
 }
@@ -204,6 +239,27 @@ fn killed_rank_resumes(bin: &str, expected: &Path) -> Result<()> {
     same_file(expected, &dir.join("model.myogrip"))
 }
 
+/// A command that does not spread (here `model init`) fails on several ranks, saying so,
+/// and writes nothing.
+fn refuses_a_one_process_command(bin: &str) -> Result<()> {
+    let dir = scratch("refused")?;
+    let model = dir.join("model.myogrip");
+    let mut cmd = mpirun(2);
+    cmd.arg(bin)
+        .args(["model", "init", "--seed", "1", "--out"])
+        .arg(&model);
+    println!("$ {cmd:?} (must be refused)");
+    let out = cmd.output().context("starting mpirun")?;
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    ensure!(
+        !out.status.success() && stderr.contains("runs as one process") && !model.exists(),
+        "`model init` on 2 ranks was not refused ({}):\n{stderr}",
+        out.status
+    );
+    println!("mpi: `model init` on 2 ranks refused");
+    Ok(())
+}
+
 /// The process of MPI rank `rank` whose command line names `dir`.
 fn rank_pid(rank: usize, dir: &Path) -> Result<Option<u32>> {
     let want = format!("OMPI_COMM_WORLD_RANK={rank}");
@@ -231,17 +287,20 @@ fn rank_pid(rank: usize, dir: &Path) -> Result<Option<u32>> {
     Ok(None)
 }
 
-/// A training of `generations` at 1, 2 and 3 ranks of one thread each: the JSON line each
-/// run prints, with the rank count's wall time.
+/// A training of `generations` at 1, 2 and 3 ranks of one thread each, then on one rank
+/// of two threads (the same two cores without MPI's messages): the JSON line each run
+/// prints, with its wall time.
 fn bench(generations: u64) -> Result<()> {
     let myogrip = build()?;
     let g = generations.to_string();
-    for ranks in 1..=RANKS {
-        let dir = scratch(&format!("bench-{ranks}"))?;
+    for (ranks, threads) in [(1, 1), (2, 1), (RANKS, 1), (1, 2)] {
+        let dir = scratch(&format!("bench-{ranks}x{threads}"))?;
         let mut cmd = mpirun(ranks);
         cmd.arg(&myogrip)
             .args(&TRAIN[..TRAIN.len() - 3])
-            .args(["--generations", &g, "--threads", "1", "--quiet", "--out"])
+            .args(["--generations", &g, "--quiet", "--threads"])
+            .arg(threads.to_string())
+            .arg("--out")
             .arg(&dir);
         let started = Instant::now();
         let out = sh::stdout_of(&mut cmd)?;

@@ -65,7 +65,17 @@ enum Command {
 
 pub fn main() -> ExitCode {
     let cli = Cli::parse();
-    let result = ranks::join().and_then(|cluster| run(cli.command, cluster));
+    let result = ranks::join().and_then(|cluster| {
+        let result = run(cli.command, cluster.clone());
+        if let Err(err) = &result
+            && cluster.size() > 1
+        {
+            // The other ranks may wait on this one in a collective call: end them all.
+            eprintln!("error on rank {}: {err:#}", cluster.rank());
+            cluster.abort(1);
+        }
+        result
+    });
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(err) => {

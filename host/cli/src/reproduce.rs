@@ -110,18 +110,11 @@ fn parse_participant(text: &str) -> Result<Participant, String> {
 }
 
 /// Every rank runs the same command: Table 3 spreads its agents over the ranks, Table 4
-/// runs on rank 0 (docs/cluster.md).
+/// C-1's generations and both methods' episodes (docs/cluster.md).
 pub fn run(cmd: &ReproduceCommand, cluster: &dyn Cluster) -> anyhow::Result<()> {
     match cmd {
         ReproduceCommand::Table3(args) => run_table3(args, cluster),
-        ReproduceCommand::Table4(args) if cluster.size() > 1 => {
-            if cluster.rank() != 0 {
-                return Ok(());
-            }
-            eprintln!("note: Table 4 runs on rank 0 alone (docs/cluster.md)");
-            run_table4(args)
-        }
-        ReproduceCommand::Table4(args) => run_table4(args),
+        ReproduceCommand::Table4(args) => run_table4(args, cluster),
         ReproduceCommand::All(args) => run_all(args, cluster),
     }
 }
@@ -208,13 +201,17 @@ fn run_table3(args: &Table3Args, cluster: &dyn Cluster) -> anyhow::Result<()> {
     )
 }
 
-fn run_table4(args: &Table4Args) -> anyhow::Result<()> {
+fn run_table4(args: &Table4Args, cluster: &dyn Cluster) -> anyhow::Result<()> {
     let stop = crate::train::stop_on_ctrl_c()?;
     let agent = config(&args.training, Vec::new(), Vec::new())?;
     let model = args.model.as_deref().map(read_model).transpose()?;
     let config = table4_config(agent, model, &args.flight);
     let files = [table4::JSON_FILE, table4::MARKDOWN_FILE];
-    finish(table4::run(&config, stop)?, &files, &args.training.out)
+    finish(
+        table4::run(&config, stop, cluster)?,
+        &files,
+        &args.training.out,
+    )
 }
 
 fn run_all(args: &AllArgs, cluster: &dyn Cluster) -> anyhow::Result<()> {

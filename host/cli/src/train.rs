@@ -318,7 +318,7 @@ fn train(args: &TrainArgs, cluster: &Rc<dyn Cluster>) -> anyhow::Result<(PathBuf
     let mut progress = Spread::new(Bar::new(args.quiet), cluster.clone());
     let (dir, ending) = if let Some(dir) = &args.resume {
         let run = Run {
-            cluster: cluster.clone(),
+            cluster: &**cluster,
             ..Run::new(dir.clone(), args.threads, stop.clone())
         };
         let changes = Resume {
@@ -345,7 +345,7 @@ fn train(args: &TrainArgs, cluster: &Rc<dyn Cluster>) -> anyhow::Result<(PathBuf
             settings.variant
         );
         let run = Run {
-            cluster: cluster.clone(),
+            cluster: &**cluster,
             ..Run::new(dir.clone(), args.threads, stop.clone())
         };
         (dir.clone(), run.start(settings, &mut progress)?)

@@ -120,4 +120,8 @@ impl Cluster for MpiCluster {
     fn traffic(&self) -> Traffic {
         self.traffic.get()
     }
+
+    fn abort(&self, code: i32) -> ! {
+        self.world.abort(code)
+    }
 }

@@ -1,6 +1,6 @@
 //! What a hold touches and how (docs/taxonomy.md, "Features"): the measured input of every
 //! rule, and the thresholds the rules compare it with.
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 /// The thumb's opposition (its 1st joint, `thumb_1`, at the trapezium) from which it counts
 /// as abducted, i.e. swung out of the palm plane to face the fingers (degrees; half of
@@ -15,7 +15,7 @@ pub const SMALL_WIDTH_MAX_M: f32 = 0.035;
 pub const LARGE_WIDTH_MIN_M: f32 = 0.050;
 
 /// A digit, radial to ulnar (`shared::joints` order).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Digit {
     Thumb,
@@ -47,7 +47,7 @@ impl Digit {
 }
 
 /// Where on a phalanx the object touches it (docs/taxonomy.md, "Regions").
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Region {
     /// The palmar (flexor) side: the side the joint curls the phalanx towards.
@@ -68,7 +68,7 @@ impl Region {
 }
 
 /// The object's shape class (Cutkosky's prismatic / circular; docs/taxonomy.md, "Object").
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum ObjectShape {
     /// Long symmetry or a box: wrapped, pinched along one axis.
@@ -86,7 +86,7 @@ impl ObjectShape {
 }
 
 /// The object's class and size.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct ObjectFeatures {
     pub shape: ObjectShape,
     /// The thickness a wrap closes around (m): a sphere's or capsule's diameter, a box's
@@ -110,7 +110,7 @@ pub const PHALANGES: usize = 3;
 pub const DISTAL: usize = 2;
 
 /// Everything the rules read about one hold.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct GraspFeatures {
     /// The palm (carpals with the thumb's trapezium, the four metacarpals) touches.
     pub palm: bool,

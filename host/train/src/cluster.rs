@@ -26,6 +26,9 @@ pub trait Cluster {
     fn gather(&self, mine: &[u8]) -> anyhow::Result<Vec<Vec<u8>>>;
     /// What this rank has moved so far.
     fn traffic(&self) -> Traffic;
+    /// Ends every rank at once with `code`: for an error on one rank, which the others
+    /// may be waiting on in a collective call.
+    fn abort(&self, code: i32) -> !;
 }
 
 /// Bytes moved and the wall time spent in collective calls (which includes waiting for
@@ -78,6 +81,9 @@ impl Cluster for Solo {
     }
     fn traffic(&self) -> Traffic {
         Traffic::default()
+    }
+    fn abort(&self, code: i32) -> ! {
+        std::process::exit(code)
     }
 }
 

@@ -47,6 +47,30 @@ pub struct Pickup {
     pub grasp: Option<GraspReport>,
 }
 
+/// What the summaries read of a flown episode: a [`Pickup`], or its verdict as it came back
+/// from the rank that flew it.
+pub trait Judged {
+    fn object(&self) -> &str;
+    fn position(&self) -> u32;
+    fn outcome(&self) -> &Outcome;
+    fn grasp(&self) -> Option<&GraspReport>;
+}
+
+impl Judged for Pickup {
+    fn object(&self) -> &str {
+        &self.object
+    }
+    fn position(&self) -> u32 {
+        self.position
+    }
+    fn outcome(&self) -> &Outcome {
+        &self.outcome
+    }
+    fn grasp(&self) -> Option<&GraspReport> {
+        self.grasp.as_ref()
+    }
+}
+
 /// What an evaluation flies: it makes a fresh controller for each episode (each worker
 /// thread its own).
 pub trait MakeController: Sync {
@@ -207,35 +231,39 @@ pub fn recorded_pickups<M: MakeController>(
 }
 
 /// Summarises the episodes of each object (in first-seen order).
-pub fn summarise(episodes: &[Pickup]) -> Vec<ObjectResult> {
+pub fn summarise<E: Judged>(episodes: &[E]) -> Vec<ObjectResult> {
     let mut names: Vec<&str> = Vec::new();
     for e in episodes {
-        if !names.contains(&e.object.as_str()) {
-            names.push(&e.object);
+        if !names.contains(&e.object()) {
+            names.push(e.object());
         }
     }
     names
         .into_iter()
         .map(|name| {
-            let mine: Vec<&Pickup> = episodes.iter().filter(|e| e.object == name).collect();
+            let mine: Vec<&E> = episodes.iter().filter(|e| e.object() == name).collect();
             let count = |rule: fn(&Outcome) -> bool| {
-                mine.iter().filter(|e| rule(&e.outcome)).count() as u32
+                mine.iter().filter(|e| rule(e.outcome())).count() as u32
             };
             let succeeded = count(|o| o.success);
             let shown = mine
                 .iter()
-                .find(|e| e.outcome.success)
+                .find(|e| e.outcome().success)
                 .or_else(|| {
-                    mine.iter()
-                        .max_by(|a, b| a.outcome.max_height_m.total_cmp(&b.outcome.max_height_m))
+                    mine.iter().max_by(|a, b| {
+                        a.outcome()
+                            .max_height_m
+                            .total_cmp(&b.outcome().max_height_m)
+                    })
                 })
-                .expect("every name comes from an episode");
+                .expect("every name comes from an episode")
+                .outcome();
             ObjectResult {
                 name: name.to_string(),
-                lifted: shown.outcome.lifted,
-                released: shown.outcome.released,
+                lifted: shown.lifted,
+                released: shown.released,
                 success: succeeded > 0,
-                max_height_m: shown.outcome.max_height_m,
+                max_height_m: shown.max_height_m,
                 positions_tried: mine.len() as u32,
                 positions_succeeded: succeeded,
                 positions_lifted: count(|o| o.lifted),

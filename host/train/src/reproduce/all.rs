@@ -35,8 +35,8 @@ pub struct AllConfig {
 }
 
 /// Runs both parts (each skips what it finished before) and writes the report. Under
-/// several ranks Table 3's agents are spread over them; Table 4 and the report run on
-/// rank 0 (docs/cluster.md).
+/// several ranks every rank calls this: Table 3's agents and Table 4's episodes are spread
+/// over them, and rank 0 writes the report (docs/cluster.md).
 pub fn run(
     config: &AllConfig,
     stop: Arc<AtomicBool>,
@@ -46,9 +46,9 @@ pub fn run(
     let out = config.table3.out.clone();
     let mut t3 = config.table3.clone();
     t3.out = out.join(TABLE3_DIR);
-    match table3::run(&t3, stop.clone(), cluster)? {
-        Ending::Written => {}
-        other => return Ok(other),
+    // Every rank goes on to Table 4 (its episodes are spread too); rank 0 writes.
+    if let e @ Ending::Interrupted { .. } = table3::run(&t3, stop.clone(), cluster)? {
+        return Ok(e);
     }
     let mut t4 = config.table4.clone();
     t4.agent.out = out.join(TABLE4_DIR);
@@ -64,8 +64,9 @@ pub fn run(
             bytes,
         });
     }
-    if let e @ Ending::Interrupted { .. } = table4::run(&t4, stop)? {
-        return Ok(e);
+    match table4::run(&t4, stop, cluster)? {
+        Ending::Written => {}
+        other => return Ok(other),
     }
     let read = |path: &Path| -> anyhow::Result<String> {
         std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))

@@ -26,7 +26,7 @@ use serde::{Deserialize, Serialize};
 use super::config::{AgentId, Config, Overrides, POSITIONS};
 use super::training::{Trained, train_agent};
 use super::{figure, report, wilcoxon};
-use crate::cluster::{self, Cluster};
+use crate::cluster::{self, Cluster, Solo};
 use crate::evaluate::{Pickup, pickups, summarise};
 use crate::run::outputs::StartModel;
 use crate::run::{MODEL_FILE, Scale, write_atomic};
@@ -188,7 +188,7 @@ fn train_and_evaluate_share(
     for (k, &i) in mine.iter().enumerate() {
         let id = agents[i];
         let started = Instant::now();
-        let Some(how) = train_agent(config, id, stop)? else {
+        let Some(how) = train_agent(config, id, stop, &Solo)? else {
             return Ok(Share::Interrupted { agent: id.label() });
         };
         let result = pool.install(|| evaluate(config, id))?;

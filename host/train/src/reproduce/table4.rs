@@ -13,23 +13,27 @@ use std::sync::atomic::AtomicBool;
 use std::time::Instant;
 
 use anyhow::{Context, anyhow, ensure};
-use serde::Serialize;
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
 
 use myogrip_shared::model::Model;
 use myogrip_shared::protocol::image_crc32;
 use myogrip_world::agent::QuantizedAgent;
 use myogrip_world::emg_data::source::EmgSource;
 use myogrip_world::emg_data::{Dataset, EmgInputs, Participant, heldout_inputs};
+use myogrip_world::episode::Outcome;
+use myogrip_world::grasp::{GraspFeatures, GraspReport};
 use myogrip_world::physics::WorldConfig;
 use myogrip_world::physics::objects::{self, ObjectSpec};
 
 use super::config::{AgentId, Config, StartFile};
 use super::table3::Ending;
 use super::training::{Trained, train_agent};
+use crate::cluster::{self, Cluster};
 use crate::conventional::classifier::Training;
 use crate::conventional::{self, ClassifierReport};
 use crate::evaluate::{
-    MakeController, ObjectResult, Pickup, Recording, grasp_pickups, recorded_pickup, summarise,
+    Judged, MakeController, ObjectResult, Recording, grasp_pickup, recorded_pickup, summarise,
 };
 use crate::run::outputs::StartModel;
 use crate::run::{MODEL_FILE, Scale, write_atomic};
@@ -147,8 +151,15 @@ pub struct ObjectRow {
     pub grasped: bool,
 }
 
-/// Trains C-1 if needed, trains the classifier, flies both and writes the table.
-pub fn run(config: &Table4Config, stop: Arc<AtomicBool>) -> anyhow::Result<Ending> {
+/// Trains C-1 if needed, trains the classifier, flies both and writes the table. Under
+/// several ranks every rank calls this with the same arguments: C-1's generations and
+/// both methods' episodes are spread over them, and rank 0 writes the files (the others
+/// return [`Ending::OtherRank`]).
+pub fn run(
+    config: &Table4Config,
+    stop: Arc<AtomicBool>,
+    cluster: &dyn Cluster,
+) -> anyhow::Result<Ending> {
     let wall = Instant::now();
     let scale = config.agent.scale;
     let positions = config.positions.unwrap_or(positions(scale));
@@ -160,7 +171,8 @@ pub fn run(config: &Table4Config, stop: Arc<AtomicBool>) -> anyhow::Result<Endin
     };
     let out = &config.agent.out;
     let still_options = StillOptions::default();
-    if config.pictures {
+    let leader = cluster.rank() == 0;
+    if config.pictures && leader {
         // Before any training: a missing browser should not cost a run.
         ensure!(
             still_options.chromium.is_file(),
@@ -172,25 +184,23 @@ pub fn run(config: &Table4Config, stop: Arc<AtomicBool>) -> anyhow::Result<Endin
     let (model_name, bytes) = match &config.model {
         Some(file) => (file.name.clone(), file.bytes.clone()),
         None => {
-            let started = Instant::now();
-            let Some(how) = train_agent(&config.agent, AGENT, &stop)? else {
+            let trained = match leader {
+                true => {
+                    let trained = train_c1(config, &stop, cluster);
+                    cluster::end(cluster)?;
+                    Some(trained?)
+                }
+                false => {
+                    cluster::serve(cluster, config.agent.threads)?;
+                    None
+                }
+            };
+            let Some(agent) = cluster::broadcast(cluster, trained.as_ref())? else {
                 return Ok(Ending::Interrupted {
                     agent: AGENT.label(),
                 });
             };
-            let rel = AGENT.dir().join(MODEL_FILE);
-            let path = out.join(&rel);
-            let bytes =
-                std::fs::read(&path).with_context(|| format!("reading {}", path.display()))?;
-            eprintln!(
-                "agent {}: {}",
-                AGENT.label(),
-                match how {
-                    Trained::Before => "already trained (skipped)".to_string(),
-                    _ => format!("trained in {:.0} s", started.elapsed().as_secs_f64()),
-                }
-            );
-            (rel.to_string_lossy().replace('\\', "/"), bytes)
+            agent
         }
     };
     let model =
@@ -206,6 +216,23 @@ pub fn run(config: &Table4Config, stop: Arc<AtomicBool>) -> anyhow::Result<Endin
         model.control_period_us,
         &config.classifier,
     )?;
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(config.agent.threads)
+        .build()?;
+    let cfg = WorldConfig::default();
+    let agent = QuantizedAgent::from_model(&model);
+    let flight = Flight {
+        pool: &pool,
+        inputs: &inputs,
+        cfg: &cfg,
+        objects: &chosen,
+        positions,
+    };
+    let proposed = flight.fly("proposed (agent C-1)", &agent, cluster)?;
+    let conventional = flight.fly("conventional (2-DOF hand)", &method, cluster)?;
+    let (Some(mut proposed), Some(conventional)) = (proposed, conventional) else {
+        return Ok(Ending::OtherRank);
+    };
     std::fs::create_dir_all(out.join("conventional"))
         .with_context(|| format!("creating {}", out.display()))?;
     let saved = serde_json::json!({ "report": &classifier, "method": &method });
@@ -219,20 +246,6 @@ pub fn run(config: &Table4Config, stop: Arc<AtomicBool>) -> anyhow::Result<Endin
         classifier.held_out_dataset,
         100.0 * classifier.training_accuracy
     );
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(config.agent.threads)
-        .build()?;
-    let cfg = WorldConfig::default();
-    let agent = QuantizedAgent::from_model(&model);
-    let flight = Flight {
-        pool: &pool,
-        inputs: &inputs,
-        cfg: &cfg,
-        objects: &chosen,
-        positions,
-    };
-    let mut proposed = flight.fly("proposed (agent C-1)", &agent)?;
-    let conventional = flight.fly("conventional (2-DOF hand)", &method)?;
     if config.pictures {
         flight.draw(&agent, &mut proposed.taxonomy, out, &still_options)?;
     }
@@ -265,6 +278,31 @@ pub fn run(config: &Table4Config, stop: Arc<AtomicBool>) -> anyhow::Result<Endin
     Ok(Ending::Written)
 }
 
+/// Trains C-1 in `DIR/agents/C-1/` unless finished, its generations spread over
+/// `cluster`: the model's name (relative to DIR) and bytes, `None` after Ctrl-C.
+fn train_c1(
+    config: &Table4Config,
+    stop: &Arc<AtomicBool>,
+    cluster: &dyn Cluster,
+) -> anyhow::Result<Option<(String, Vec<u8>)>> {
+    let started = Instant::now();
+    let Some(how) = train_agent(&config.agent, AGENT, stop, cluster)? else {
+        return Ok(None);
+    };
+    let rel = AGENT.dir().join(MODEL_FILE);
+    let path = config.agent.out.join(&rel);
+    let bytes = std::fs::read(&path).with_context(|| format!("reading {}", path.display()))?;
+    eprintln!(
+        "agent {}: {}",
+        AGENT.label(),
+        match how {
+            Trained::Before => "already trained (skipped)".to_string(),
+            _ => format!("trained in {:.0} s", started.elapsed().as_secs_f64()),
+        }
+    );
+    Ok(Some((rel.to_string_lossy().replace('\\', "/"), bytes)))
+}
+
 /// The episodes both methods fly: the same EMG, world, objects and positions.
 struct Flight<'a> {
     pool: &'a rayon::ThreadPool,
@@ -275,11 +313,47 @@ struct Flight<'a> {
 }
 
 impl Flight<'_> {
-    fn fly<M: MakeController>(&self, label: &str, maker: &M) -> anyhow::Result<MethodResult> {
+    /// Flies `maker` at every object and position, the episodes spread over `cluster`'s
+    /// ranks in contiguous blocks; the result on rank 0, `None` elsewhere.
+    fn fly<M: MakeController>(
+        &self,
+        label: &str,
+        maker: &M,
+        cluster: &dyn Cluster,
+    ) -> anyhow::Result<Option<MethodResult>> {
         let started = Instant::now();
-        let episodes = self.pool.install(|| {
-            grasp_pickups(maker, self.inputs, self.cfg, self.objects, self.positions)
-        })?;
+        let per = self.positions as usize;
+        let tasks = self.objects.len() * per;
+        let mine: Vec<usize> = cluster::block(tasks, cluster.rank(), cluster.size()).collect();
+        let flown = self.pool.install(|| {
+            mine.par_iter()
+                .map(|&t| {
+                    let (object, position) = (t / per, (t % per) as u32);
+                    let p =
+                        grasp_pickup(maker, self.inputs, self.cfg, self.objects[object], position)?;
+                    Ok(Flown {
+                        object,
+                        position,
+                        outcome: p.outcome,
+                        features: p.grasp.map(|g| g.features),
+                    })
+                })
+                .collect::<anyhow::Result<Vec<Flown>>>()
+        });
+        let blocks = cluster::gather(cluster, flown)?;
+        if cluster.rank() != 0 {
+            return Ok(None);
+        }
+        let episodes: Vec<Verdict> = blocks
+            .into_iter()
+            .flatten()
+            .map(|f| Verdict {
+                object: self.objects[f.object].name.clone(),
+                position: f.position,
+                outcome: f.outcome,
+                grasp: f.features.map(GraspReport::of),
+            })
+            .collect();
         let results = summarise(&episodes);
         let mut result = method_result(&results);
         result.taxonomy = taxonomy(&episodes);
@@ -290,7 +364,7 @@ impl Flight<'_> {
             100.0 * result.median_position_fraction,
             started.elapsed().as_secs_f64()
         );
-        Ok(result)
+        Ok(Some(result))
     }
 
     /// Re-flies the example episode of every Cutkosky and Kamakura type with its poses
@@ -352,8 +426,42 @@ impl Flight<'_> {
     }
 }
 
+/// One pickup as it comes back from the rank that flew it: its verdict and the hold's
+/// features (rank 0 classifies them: the rules are pure functions of the features).
+#[derive(Serialize, Deserialize)]
+struct Flown {
+    /// Index into the flight's objects.
+    object: usize,
+    position: u32,
+    outcome: Outcome,
+    features: Option<GraspFeatures>,
+}
+
+/// A flown pickup on rank 0.
+struct Verdict {
+    object: String,
+    position: u32,
+    outcome: Outcome,
+    grasp: Option<GraspReport>,
+}
+
+impl Judged for Verdict {
+    fn object(&self) -> &str {
+        &self.object
+    }
+    fn position(&self) -> u32 {
+        self.position
+    }
+    fn outcome(&self) -> &Outcome {
+        &self.outcome
+    }
+    fn grasp(&self) -> Option<&GraspReport> {
+        self.grasp.as_ref()
+    }
+}
+
 /// Counts the classified grasps of the successful episodes, per taxonomy.
-fn taxonomy(episodes: &[Pickup]) -> Taxonomy {
+fn taxonomy<E: Judged>(episodes: &[E]) -> Taxonomy {
     let mut t = Taxonomy::default();
     let add = |list: &mut Vec<TypeCount>, code: String, name: &str, example: &str| match list
         .iter_mut()
@@ -368,11 +476,11 @@ fn taxonomy(episodes: &[Pickup]) -> Taxonomy {
             picture: None,
         }),
     };
-    for e in episodes.iter().filter(|e| e.outcome.success) {
-        let Some(c) = e.grasp.as_ref().and_then(|g| g.classification.as_ref()) else {
+    for e in episodes.iter().filter(|e| e.outcome().success) {
+        let Some(c) = e.grasp().and_then(|g| g.classification.as_ref()) else {
             continue;
         };
-        let example = format!("{}-{}", e.object, e.position);
+        let example = format!("{}-{}", e.object(), e.position());
         t.grasps += 1;
         if let Some(l) = &c.cutkosky {
             add(&mut t.cutkosky, l.code.clone(), l.name, &example);

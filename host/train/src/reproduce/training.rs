@@ -9,6 +9,7 @@ use std::time::Instant;
 use anyhow::{Context, bail};
 
 use super::config::{AgentId, Config, NOTES_FILE};
+use crate::cluster::Cluster;
 use crate::run::{
     CHECKPOINT_FILE, Ending as RunEnding, LogRow, MODEL_FILE, Progress, Resume, Run, Settings,
     TrainState,
@@ -21,11 +22,13 @@ pub(super) enum Trained {
     Resumed { generation: u64, s: f64 },
 }
 
-/// Trains `id` unless finished; `None` when Ctrl-C stopped the run.
+/// Trains `id` unless finished, its episodes spread over `cluster` (this process is its
+/// rank 0; the others [`crate::cluster::serve`]); `None` when Ctrl-C stopped the run.
 pub(super) fn train_agent(
     config: &Config,
     id: AgentId,
     stop: &Arc<AtomicBool>,
+    cluster: &dyn Cluster,
 ) -> anyhow::Result<Option<Trained>> {
     let dir = config.out.join(id.dir());
     let settings = config.settings(id)?;
@@ -41,7 +44,10 @@ pub(super) fn train_agent(
     if finished {
         return Ok(Some(Trained::Before));
     }
-    let run = Run::new(dir.clone(), config.threads, stop.clone());
+    let run = Run {
+        cluster,
+        ..Run::new(dir.clone(), config.threads, stop.clone())
+    };
     std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
     let mut notes = Notes(dir.join(NOTES_FILE));
     let started = Instant::now();

@@ -16,7 +16,6 @@ pub mod start;
 pub mod state;
 
 use std::path::{Path, PathBuf};
-use std::rc::Rc;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
@@ -251,7 +250,7 @@ impl Progress for Quiet {
 }
 
 /// A run in a directory.
-pub struct Run {
+pub struct Run<'c> {
     pub dir: PathBuf,
     /// Worker threads of this process (0: one per core).
     pub threads: usize,
@@ -259,24 +258,26 @@ pub struct Run {
     pub stop: Arc<AtomicBool>,
     /// The processes the episodes are spread over; this one is rank 0 (the others
     /// [`cluster::serve`]).
-    pub cluster: Rc<dyn Cluster>,
+    pub cluster: &'c dyn Cluster,
 }
 
-impl Run {
+impl Run<'static> {
     /// A run in `dir` on this process alone.
-    pub fn new(dir: PathBuf, threads: usize, stop: Arc<AtomicBool>) -> Run {
+    pub fn new(dir: PathBuf, threads: usize, stop: Arc<AtomicBool>) -> Run<'static> {
         Run {
             dir,
             threads,
             stop,
-            cluster: Rc::new(Solo),
+            cluster: &Solo,
         }
     }
+}
 
+impl Run<'_> {
     /// The run's worlds, built here and on every other rank.
     fn prepare(&self, settings: &Settings) -> anyhow::Result<Prepared> {
         let prepared = Prepared::new(settings, self.threads)?;
-        let cluster = &*self.cluster;
+        let cluster = self.cluster;
         if cluster.size() > 1 {
             cluster::broadcast(cluster, Some(&Job::Prepare(Box::new(settings.clone()))))?;
             cluster::gather(cluster, Ok(()))?;
@@ -354,13 +355,13 @@ impl Run {
                 let g = u32::try_from(cma.generation()).unwrap_or(u32::MAX);
                 prepared
                     .pool
-                    .place_objects_on(&*self.cluster, TRAINING_PLACEMENTS.saturating_add(g))?;
+                    .place_objects_on(self.cluster, TRAINING_PLACEMENTS.saturating_add(g))?;
             }
             let ask = Instant::now();
             let population = cma.ask().to_vec();
             let ask_s = ask.elapsed().as_secs_f64();
             let eval = Instant::now();
-            let scored = prepared.pool.training_on(&*self.cluster, &population)?;
+            let scored = prepared.pool.training_on(self.cluster, &population)?;
             let eval_s = eval.elapsed().as_secs_f64();
             // CMA-ES minimises; the paper's fitness is maximised.
             let losses: Vec<f64> = scored.iter().map(|s| -s.total).collect();
@@ -415,8 +416,8 @@ impl Run {
         }
         let mut heldout = vec![0.0; candidates.len()];
         for placement in selection_placements(state.settings.selection_placements) {
-            prepared.pool.place_objects_on(&*self.cluster, placement)?;
-            let values = prepared.pool.heldout_on(&*self.cluster, &candidates)?;
+            prepared.pool.place_objects_on(self.cluster, placement)?;
+            let values = prepared.pool.heldout_on(self.cluster, &candidates)?;
             for (sum, f) in heldout.iter_mut().zip(values) {
                 *sum += f;
             }

@@ -7,8 +7,8 @@ use crate::world::Sensors;
 /// docs/method.md §6.12: "the hand has opened" = joint-angle sum below this (degrees).
 pub const RELEASED_MAX_THETA_SUM_DEG: f64 = 360.0;
 
-/// The verdict on one environment-2 episode.
-#[derive(Clone, Copy, Debug, PartialEq)]
+/// The verdict on one environment-2 episode (serde: it travels between MPI ranks).
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Outcome {
     /// The object touched the floor at no step of 551–650 (and the trace covers them).
     pub lifted: bool,

@@ -5,7 +5,8 @@
 pub mod features;
 pub mod record;
 
-use myogrip_taxonomy::{Classification, GraspFeatures};
+use myogrip_taxonomy::Classification;
+pub use myogrip_taxonomy::GraspFeatures;
 use serde::Serialize;
 
 pub use features::GraspError;
@@ -21,11 +22,18 @@ pub struct GraspReport {
     pub classification: Option<Classification>,
 }
 
+impl GraspReport {
+    /// `features` with their types (the rules are pure: the same features, the same types,
+    /// wherever the hold was measured).
+    pub fn of(features: GraspFeatures) -> GraspReport {
+        GraspReport {
+            classification: myogrip_taxonomy::classify(&features),
+            features,
+        }
+    }
+}
+
 /// The features and the three taxonomies' types of a recorded hold of `object`.
 pub fn classify_hold(record: &HoldRecord, object: &ObjectSpec) -> Result<GraspReport, GraspError> {
-    let features = features::hold_features(record, object)?;
-    Ok(GraspReport {
-        classification: myogrip_taxonomy::classify(&features),
-        features,
-    })
+    Ok(GraspReport::of(features::hold_features(record, object)?))
 }
