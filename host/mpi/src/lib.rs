@@ -8,17 +8,18 @@ use std::time::Instant;
 use anyhow::{Context, bail};
 use mpi::datatype::PartitionMut;
 use mpi::environment::Universe;
-use mpi::topology::SimpleCommunicator;
+use mpi::topology::{Color, SimpleCommunicator};
 use mpi::traits::*;
 use mpi::{Count, Threading};
 use myogrip_train::cluster::{Cluster, Traffic};
 
-/// `MPI_COMM_WORLD`, kept with the universe that finalises MPI when dropped.
+/// A communicator: `MPI_COMM_WORLD` (kept with the universe that finalises MPI when
+/// dropped) or a part of it ([`Cluster::split`]).
 pub struct MpiCluster {
     world: SimpleCommunicator,
     traffic: Cell<Traffic>,
-    // Dropped last: MPI_Finalize.
-    _universe: Universe,
+    // Dropped last: MPI_Finalize (world only).
+    _universe: Option<Universe>,
 }
 
 impl MpiCluster {
@@ -32,7 +33,7 @@ impl MpiCluster {
         Ok(MpiCluster {
             world: universe.world(),
             traffic: Cell::new(Traffic::default()),
-            _universe: universe,
+            _universe: Some(universe),
         })
     }
 }
@@ -123,5 +124,18 @@ impl Cluster for MpiCluster {
 
     fn abort(&self, code: i32) -> ! {
         self.world.abort(code)
+    }
+
+    fn split(&self, color: usize) -> anyhow::Result<Box<dyn Cluster>> {
+        let value = i32::try_from(color).context("a split color beyond MPI's int")?;
+        let part = self
+            .world
+            .split_by_color(Color::with_value(value))
+            .context("MPI_Comm_split gave no communicator for a defined color")?;
+        Ok(Box::new(MpiCluster {
+            world: part,
+            traffic: Cell::new(Traffic::default()),
+            _universe: None,
+        }))
     }
 }

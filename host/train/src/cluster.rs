@@ -29,6 +29,9 @@ pub trait Cluster {
     /// Ends every rank at once with `code`: for an error on one rank, which the others
     /// may be waiting on in a collective call.
     fn abort(&self, code: i32) -> !;
+    /// The ranks that give the same `color`, as their own cluster, in this one's rank
+    /// order (collective: every rank calls it).
+    fn split(&self, color: usize) -> anyhow::Result<Box<dyn Cluster>>;
 }
 
 /// Bytes moved and the wall time spent in collective calls (which includes waiting for
@@ -84,6 +87,9 @@ impl Cluster for Solo {
     }
     fn abort(&self, code: i32) -> ! {
         std::process::exit(code)
+    }
+    fn split(&self, _: usize) -> anyhow::Result<Box<dyn Cluster>> {
+        Ok(Box::new(Solo))
     }
 }
 

@@ -26,7 +26,7 @@ use serde::{Deserialize, Serialize};
 use super::config::{AgentId, Config, Overrides, POSITIONS};
 use super::training::{Trained, train_agent};
 use super::{figure, report, wilcoxon};
-use crate::cluster::{self, Cluster, Solo};
+use crate::cluster::{self, Cluster};
 use crate::evaluate::{Pickup, pickups, summarise};
 use crate::run::outputs::StartModel;
 use crate::run::{MODEL_FILE, Scale, write_atomic};
@@ -169,26 +169,54 @@ enum Share {
     Interrupted { agent: String },
 }
 
-/// Trains and evaluates the agents of this rank: agent i on rank i mod size, each with the
-/// rank's own threads (docs/cluster.md).
+/// Trains and evaluates this rank's share of the agents (docs/cluster.md): the ranks form
+/// G = min(ranks, agents) groups, rank r in group r mod G, and group g takes agents g,
+/// g + G, …; its first rank runs each agent's CMA-ES and evaluation, the others of the
+/// group compute their share of every generation. With no more ranks than agents every
+/// group is one rank with its own threads.
 fn train_and_evaluate_share(
     config: &Config,
     agents: &[AgentId],
     stop: &Arc<AtomicBool>,
     cluster: &dyn Cluster,
 ) -> anyhow::Result<Share> {
+    let groups = cluster.size().min(agents.len()).max(1);
+    let group = cluster.split(cluster.rank() % groups)?;
+    if group.rank() != 0 {
+        cluster::serve(&*group, config.threads)?;
+        return Ok(Share::Agents(Vec::new()));
+    }
+    let share = lead_group(
+        config,
+        agents,
+        stop,
+        cluster.rank() % groups,
+        groups,
+        &*group,
+    );
+    cluster::end(&*group)?;
+    share
+}
+
+/// The agents of group `g` of `groups`, trained over `group` and evaluated here.
+fn lead_group(
+    config: &Config,
+    agents: &[AgentId],
+    stop: &Arc<AtomicBool>,
+    g: usize,
+    groups: usize,
+    group: &dyn Cluster,
+) -> anyhow::Result<Share> {
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(config.threads)
         .build()?;
-    let mine: Vec<usize> = (0..agents.len())
-        .filter(|i| i % cluster.size() == cluster.rank())
-        .collect();
+    let mine: Vec<usize> = (g..agents.len()).step_by(groups).collect();
     let mut trained_s = Vec::new();
     let mut results = Vec::new();
     for (k, &i) in mine.iter().enumerate() {
         let id = agents[i];
         let started = Instant::now();
-        let Some(how) = train_agent(config, id, stop, &Solo)? else {
+        let Some(how) = train_agent(config, id, stop, group)? else {
             return Ok(Share::Interrupted { agent: id.label() });
         };
         let result = pool.install(|| evaluate(config, id))?;
@@ -200,8 +228,8 @@ fn train_and_evaluate_share(
             .filter(|&&j| !config.out.join(agents[j].dir()).join(MODEL_FILE).exists())
             .count();
         let mut progress = format!("agent {} ({}/{})", id.label(), i + 1, agents.len());
-        if cluster.size() > 1 {
-            progress += &format!(" on rank {}", cluster.rank());
+        if groups > 1 || group.size() > 1 {
+            progress += &format!(" on group {g} of {} rank(s)", group.size());
         }
         eprintln!(
             "{progress}: {}",
