@@ -111,7 +111,10 @@ fn mpirun(ranks: usize) -> Command {
     cmd.args(["--allow-run-as-root", "--oversubscribe", "-n"])
         .arg(ranks.to_string())
         // Idle ranks yield the core instead of spinning (two cores, three ranks).
-        .args(["--mca", "mpi_yield_when_idle", "1"]);
+        .args(["--mca", "mpi_yield_when_idle", "1"])
+        // Open MPI binds each of up to two ranks to one core by default, which would put
+        // all of a rank's threads on that core.
+        .args(["--bind-to", "none"]);
     cmd
 }
 

@@ -33,10 +33,11 @@ const TREES: [Tree; 2] = [
         root: "myogrip-images",
     },
     Tree {
-        title: "Host command line (`myogrip`: training, evaluation, `myogrip flash`)",
+        title: "Host command line (`myogrip`: training, evaluation, `myogrip flash`; `mpi`, \
+                `mpi-sys` and the system's Open MPI only with its `mpi` feature)",
         manifest: "Cargo.toml",
         platform: "x86_64-unknown-linux-gnu",
-        features: "",
+        features: "myogrip/mpi",
         root: "myogrip",
     },
 ];
