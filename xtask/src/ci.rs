@@ -46,17 +46,22 @@ pub fn run() -> Result<()> {
         sh::run(cargo().args(["fmt", "--all", "--check"]).args(firmware))
     });
     step("clippy", &mut || {
+        // With the `mpi` feature, so its code is linted too (it needs the system's MPI,
+        // which setup installs).
         sh::run(cargo().args([
             "clippy",
             "--workspace",
             "--all-targets",
+            "--features",
+            "myogrip/mpi",
             "--",
             "-D",
             "warnings",
         ]))
     });
     step("test", &mut || {
-        sh::run(cargo().args(["test", "--workspace"]))
+        // myogrip-mpi has no tests of its own: the `mpi` step runs it under mpirun.
+        sh::run(cargo().args(["test", "--workspace", "--exclude", "myogrip-mpi"]))
     });
     // A brief random sample of power cuts and bad writes over model transfers (the 10^6 run
     // is in docs/lab-notes/2026-12-21-signing.md).

@@ -29,7 +29,7 @@ commands:
   sil           SIL tests over vcan0, each test binary in its own boot of the vcan VM
   fuzz          build the fuzz targets (fuzz/), replay their corpus, fuzz each briefly
                 (`--run-secs N`, default 10)
-  mpi           `mpi check`: the `mpi` feature built and linted, `mpirun -n 3` training and Table 3
+  mpi           `mpi check`: the `mpi` feature built, `mpirun -n 3` training, Table 3 and Table 4
                 byte-compared with one process, a killed rank resumed; `mpi bench`: 1-3 ranks
   soup          the third-party components of the firmware image and the CLI into
                 docs/soup.md (`--check`: fail if it is out of date)

@@ -1,7 +1,7 @@
 //! `cargo xtask mpi check|bench`: `myogrip` over MPI (docs/cluster.md) on the system's
 //! Open MPI, as root (`--allow-run-as-root --oversubscribe`: three ranks on two cores).
 //!
-//! `check` (a CI step) builds the `mpi` feature, lints it, and compares bytes: a short
+//! `check` (a CI step) builds the `mpi` feature and compares bytes: a short
 //! training, Table 3 and Table 4 under `mpirun -n 3` against one process, and a training
 //! whose rank 2 is killed mid-run, which must fail naming the rank and then resume from its
 //! checkpoint to the same model. `bench` measures a short training at 1, 2 and 3 ranks of
@@ -92,16 +92,9 @@ fn cargo() -> Command {
 }
 
 /// Builds `myogrip` with the `mpi` feature (the dev profile: the test step's dependencies,
-/// optimised as in every profile here) and returns it.
+/// optimised as in every profile here) and returns it. CI's clippy step lints the feature.
 fn build() -> Result<PathBuf> {
-    let feature = ["-p", "myogrip", "--features", "mpi"];
-    sh::run(
-        cargo()
-            .args(["clippy", "-p", "myogrip-mpi"])
-            .args(feature)
-            .args(["--", "-D", "warnings"]),
-    )?;
-    sh::run(cargo().arg("build").args(feature))?;
+    sh::run(cargo().args(["build", "-p", "myogrip", "--features", "mpi"]))?;
     Ok(sh::root().join("target/debug/myogrip"))
 }
 
