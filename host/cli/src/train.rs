@@ -12,9 +12,10 @@ use myogrip_shared::emg::CalibrationStatistic;
 use myogrip_shared::model::TimeBase;
 use myogrip_shared::network::{Topology, Wiring};
 
-use myogrip_train::cluster::{self, Cluster, Traffic};
+use myogrip_train::cluster::{Cluster, Traffic};
 use myogrip_train::cmaes::Variant;
 use myogrip_train::run::outputs::parse_calibration;
+use myogrip_train::run::spread;
 use myogrip_train::run::start::StartAgent;
 use myogrip_train::run::{
     Ending, LogRow, MODEL_FILE, Progress, Resume, Run, SUMMARY_FILE, Scale, Settings,
@@ -264,7 +265,7 @@ pub(crate) fn stop_on_ctrl_c() -> anyhow::Result<Arc<AtomicBool>> {
 /// generation's episodes (docs/cluster.md).
 pub fn run(args: &TrainArgs, cluster: Rc<dyn Cluster>) -> anyhow::Result<()> {
     if cluster.rank() != 0 {
-        return cluster::serve(&*cluster, args.threads);
+        return spread::serve(&*cluster, args.threads);
     }
     let trained = (|| {
         // A bad key fails before the training, not after it.
@@ -276,7 +277,7 @@ pub fn run(args: &TrainArgs, cluster: Rc<dyn Cluster>) -> anyhow::Result<()> {
         anyhow::Ok((sign_key, train(args, &cluster)?))
     })();
     // The other ranks wait for rank 0's next job, whether the run finished or failed.
-    let ended = cluster::end(&*cluster);
+    let ended = spread::end(&*cluster);
     let (sign_key, (dir, ending, spread)) = trained?;
     ended?;
     if cfg!(feature = "mpi") {

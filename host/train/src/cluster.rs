@@ -3,17 +3,18 @@
 //! One process ([`Solo`]) is the default. Under `mpirun` (the `myogrip` binary built with
 //! its `mpi` feature, crate `myogrip-mpi`) rank 0 runs CMA-ES, the checkpoints and every
 //! file, and spreads each generation's episodes over all ranks ([`crate::run::pool`]);
-//! the other ranks [`serve`] it. A reproduction spreads its agents over the ranks
-//! ([`crate::reproduce::table3`]). Every result depends only on its own episode, so the
-//! bytes are the same for any number of ranks.
+//! the other ranks serve it ([`crate::run::spread`]). The reproductions spread their
+//! agents and pickups over the ranks ([`crate::reproduce`]). Every result depends only on
+//! its own episode, so the bytes are the same for any number of ranks. This module imports
+//! nothing else of the crate.
 //!
 //! The trait moves bytes; what they mean (postcard messages) stays in this crate, so an
 //! engine's binding is a few collective calls.
 use std::cell::Cell;
 
 use anyhow::{Context, anyhow, bail};
+use serde::Serialize;
 use serde::de::DeserializeOwned;
-use serde::{Deserialize, Serialize};
 
 /// A group of processes that move bytes collectively. Every rank must make the same
 /// calls in the same order (MPI's collective rule).
@@ -135,69 +136,6 @@ pub fn gather<T: Serialize + DeserializeOwned>(
         .collect()
 }
 
-/// What rank 0 asks the other ranks of a training to do ([`serve`]).
-#[derive(Debug, Serialize, Deserialize)]
-pub enum Job {
-    /// Build the worlds of a run with these settings (the run's [`crate::run::Prepared`]).
-    Prepare(Box<crate::run::Settings>),
-    /// [`crate::run::FitnessPool::place_objects`].
-    Place(u32),
-    /// Each rank's block of the episodes of [`crate::run::FitnessPool::training`].
-    Training(Vec<Vec<f64>>),
-    /// The same for [`crate::run::FitnessPool::heldout`].
-    Heldout(Vec<Vec<f64>>),
-    /// The run is over (finished, interrupted or failed on rank 0).
-    End,
-}
-
-/// Tells the other ranks that rank 0's work is done; they return from [`serve`].
-pub fn end(cluster: &dyn Cluster) -> anyhow::Result<()> {
-    if cluster.size() > 1 {
-        broadcast(cluster, Some(&Job::End))?;
-    }
-    Ok(())
-}
-
-/// A rank other than 0 of a training: computes its share of every job rank 0 sends
-/// until [`Job::End`], each worker thread of `threads` (0: one per core) its own worlds.
-pub fn serve(cluster: &dyn Cluster, threads: usize) -> anyhow::Result<()> {
-    if cluster.rank() == 0 {
-        bail!("internal: rank 0 drives the run, it does not serve");
-    }
-    let mut pool: Option<crate::run::FitnessPool> = None;
-    loop {
-        let job: Job = broadcast(cluster, None)?;
-        match job {
-            Job::End => return Ok(()),
-            Job::Prepare(settings) => {
-                let built = crate::run::Prepared::new(&settings, threads);
-                let ack = built.as_ref().map(|_| ()).map_err(|e| anyhow!("{e:#}"));
-                pool = built.ok().map(|p| p.pool);
-                gather(cluster, ack)?;
-            }
-            Job::Place(p) => {
-                if let Some(pool) = &pool {
-                    pool.place_objects(p);
-                }
-            }
-            Job::Training(population) => {
-                let mine = prepared(&pool).and_then(|p| p.training_block(&population, cluster));
-                gather(cluster, mine)?;
-            }
-            Job::Heldout(population) => {
-                let mine = prepared(&pool).and_then(|p| p.heldout_block(&population, cluster));
-                gather(cluster, mine)?;
-            }
-        }
-    }
-}
-
-/// The worlds of the last [`Job::Prepare`], or why there are none.
-fn prepared(pool: &Option<crate::run::FitnessPool>) -> anyhow::Result<&crate::run::FitnessPool> {
-    pool.as_ref()
-        .ok_or_else(|| anyhow!("no run was prepared on this rank"))
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -225,7 +163,7 @@ mod tests {
         assert_eq!(ok, vec![vec![1.5, -2.0]]);
         let err = gather::<u8>(&Solo, Err(anyhow!("no EMG file"))).unwrap_err();
         assert_eq!(err.to_string(), "rank 0: no EMG file");
-        let job: Job = broadcast(&Solo, Some(&Job::Place(7))).unwrap();
-        assert!(matches!(job, Job::Place(7)));
+        let echoed: (u32, String) = broadcast(&Solo, Some(&(7, "seven".to_string()))).unwrap();
+        assert_eq!(echoed, (7, "seven".to_string()));
     }
 }

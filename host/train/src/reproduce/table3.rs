@@ -29,7 +29,7 @@ use super::{figure, report, wilcoxon};
 use crate::cluster::{self, Cluster};
 use crate::evaluate::{Pickup, pickups, summarise};
 use crate::run::outputs::StartModel;
-use crate::run::{MODEL_FILE, Scale, write_atomic};
+use crate::run::{MODEL_FILE, Scale, spread, write_atomic};
 
 /// An agent succeeds on an object with at least this many positions (our rule).
 pub const SUCCESS_MIN_POSITIONS: u32 = 8;
@@ -183,7 +183,7 @@ fn train_and_evaluate_share(
     let groups = cluster.size().min(agents.len()).max(1);
     let group = cluster.split(cluster.rank() % groups)?;
     if group.rank() != 0 {
-        cluster::serve(&*group, config.threads)?;
+        spread::serve(&*group, config.threads)?;
         return Ok(Share::Agents(Vec::new()));
     }
     let share = lead_group(
@@ -194,7 +194,7 @@ fn train_and_evaluate_share(
         groups,
         &*group,
     );
-    cluster::end(&*group)?;
+    spread::end(&*group)?;
     share
 }
 

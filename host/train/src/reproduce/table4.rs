@@ -36,7 +36,7 @@ use crate::evaluate::{
     Judged, MakeController, ObjectResult, Recording, grasp_pickup, recorded_pickup, summarise,
 };
 use crate::run::outputs::StartModel;
-use crate::run::{MODEL_FILE, Scale, write_atomic};
+use crate::run::{MODEL_FILE, Scale, spread, write_atomic};
 use myogrip_replay::{PageData, StillOptions, page, still};
 
 pub const JSON_FILE: &str = "table4.json";
@@ -187,11 +187,11 @@ pub fn run(
             let trained = match leader {
                 true => {
                     let trained = train_c1(config, &stop, cluster);
-                    cluster::end(cluster)?;
+                    spread::end(cluster)?;
                     Some(trained?)
                 }
                 false => {
-                    cluster::serve(cluster, config.agent.threads)?;
+                    spread::serve(cluster, config.agent.threads)?;
                     None
                 }
             };

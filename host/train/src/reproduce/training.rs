@@ -23,7 +23,7 @@ pub(super) enum Trained {
 }
 
 /// Trains `id` unless finished, its episodes spread over `cluster` (this process is its
-/// rank 0; the others [`crate::cluster::serve`]); `None` when Ctrl-C stopped the run.
+/// rank 0; the others [`crate::run::spread::serve`]); `None` when Ctrl-C stopped the run.
 pub(super) fn train_agent(
     config: &Config,
     id: AgentId,

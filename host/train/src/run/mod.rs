@@ -12,6 +12,7 @@
 pub mod encoding;
 pub mod outputs;
 pub mod pool;
+pub mod spread;
 pub mod start;
 pub mod state;
 
@@ -26,7 +27,7 @@ use myogrip_shared::model::TimeBase;
 use myogrip_shared::network::{MAX_HIDDEN, Topology, Wiring};
 use serde::{Deserialize, Serialize};
 
-use crate::cluster::{self, Cluster, Job, Solo};
+use crate::cluster::{self, Cluster, Solo};
 use crate::cmaes::{CmaConfig, StopCriteria, Variant};
 use myogrip_world::agent::weights_f32;
 use myogrip_world::emg_data::source::{self, EmgSource};
@@ -38,6 +39,7 @@ use myogrip_world::physics::objects;
 use myogrip_world::world::CONTROL_STEP_S;
 pub use outputs::{LogRow, Summary};
 pub use pool::FitnessPool;
+use spread::Job;
 pub use state::TrainState;
 
 /// The paper's λ (docs/method.md §5).
@@ -257,7 +259,7 @@ pub struct Run<'c> {
     /// Set by Ctrl-C: the run stops after the generation in progress.
     pub stop: Arc<AtomicBool>,
     /// The processes the episodes are spread over; this one is rank 0 (the others
-    /// [`cluster::serve`]).
+    /// [`spread::serve`]).
     pub cluster: &'c dyn Cluster,
 }
 

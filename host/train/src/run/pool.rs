@@ -18,7 +18,8 @@ use myogrip_world::schedule::Env;
 use myogrip_world::target_loss::TargetLoss;
 
 use super::encoding::Encoding;
-use crate::cluster::{self, Cluster, Job, Solo};
+use super::spread::Job;
+use crate::cluster::{self, Cluster, Solo};
 use crate::cmaes::ParallelEvaluator;
 
 /// One worker's worlds.
@@ -183,7 +184,7 @@ impl FitnessPool {
     }
 
     /// [`FitnessPool::training`] with the episodes spread over `cluster`'s ranks (rank 0;
-    /// the others [`cluster::serve`]).
+    /// the others [`super::spread::serve`]).
     pub fn training_on(
         &self,
         cluster: &dyn Cluster,
