@@ -1,8 +1,8 @@
 //! `cargo xtask demo`: the main job — the product end to end, in minutes.
 //!
 //! 1. iEMG features of a real EMG recording (shared's fixed-point chain);
-//! 2. a controller trained from scratch (`myogrip train --participant A --preset quick`,
-//!    the recipe, docs/training.md);
+//! 2. a controller fitted to the user in the rapier hand (`myogrip train --participant A
+//!    --preset quick`: the recipe adapts the built-in reference agent, docs/training.md);
 //! 3. its evaluation on held-out EMG at [`POSITIONS`] object placements, each episode also
 //!    as a 3D replay page and each successful grasp named in the grasp taxonomies;
 //! 4. that freshly trained agent flashed with `myogrip flash` over a real vcan0 inside the
@@ -89,9 +89,10 @@ pub fn run() -> Result<()> {
 
     let t = Instant::now();
     println!(
-        "\ndemo 2/4: a controller trained from scratch in the rapier hand (participant A, \
-         `--preset quick`: the paper's 30-neuron network, 24 x 80 CMA-ES evaluations, each \
-         object at two placements, about 4 minutes on 2 cores)"
+        "\ndemo 2/4: a controller fitted to the user in the rapier hand (participant A, \
+         `--preset quick`: CMA-ES adapts the built-in reference agent, the paper's 30-neuron \
+         network, to this user's EMG in 24 x 30 evaluations, each object at two placements, \
+         about 2 minutes on 2 cores; `--start none` would evolve it from 0)"
     );
     let run = root.join(TRAIN_DIR);
     if run.exists() {
@@ -209,9 +210,13 @@ fn print_summary(s: &Summary, total_s: f64) {
         s.windows
     );
     if let Some(t) = &s.train {
+        let start = match t["start_model"]["file"].as_str() {
+            Some(file) => format!("adapted from {file}"),
+            None => "from 0".to_string(),
+        };
         println!(
-            "training   {} evaluations ({} x {}), {} hidden neurons ({} wiring), {:.0} s; \
-             model {} B, CRC {}",
+            "training   {} evaluations ({} x {}) {start}, {} hidden neurons ({} wiring), \
+             {:.0} s; model {} B, CRC {}",
             t["evaluations"],
             t["population"],
             t["generations"],

@@ -1,7 +1,6 @@
 //! `myogrip reproduce`: the paper's results (see [`myogrip_train::reproduce`]).
 use std::path::PathBuf;
 
-use anyhow::Context;
 use clap::{Args, Subcommand};
 
 use myogrip_train::cluster::Cluster;
@@ -12,6 +11,7 @@ use myogrip_train::reproduce::shell_line;
 use myogrip_train::reproduce::table3::{self, Ending};
 use myogrip_train::reproduce::table4::{self, Table4Config};
 use myogrip_train::run::Scale;
+use myogrip_train::run::start::StartSpec;
 use myogrip_world::emg_data::Participant;
 
 #[derive(Subcommand, Debug)]
@@ -58,10 +58,11 @@ pub struct TrainingArgs {
     /// Override the scale's population λ (smoke tests; recorded in the JSON).
     #[arg(long)]
     pub population: Option<usize>,
-    /// Start every agent's CMA-ES at this trained agent instead of at 0 (as `myogrip
-    /// train --start`; recorded in the JSON and in every agent's command).
-    #[arg(long, value_name = "MODEL")]
-    pub start: Option<PathBuf>,
+    /// Where every agent's CMA-ES starts, as `myogrip train --start`: `reference` (the
+    /// default at the quick scale), `none` (the paper's 0; the default at the paper's
+    /// scale) or a trained model file. Recorded in the JSON and every agent's command.
+    #[arg(long, value_name = "MODEL|reference|none", value_parser = crate::train::parse_start)]
+    pub start: Option<StartSpec>,
 }
 
 /// What Table 4 flies.
@@ -119,15 +120,6 @@ pub fn run(cmd: &ReproduceCommand, cluster: &dyn Cluster) -> anyhow::Result<()> 
     }
 }
 
-/// A model file read once, named as given.
-fn read_model(path: &std::path::Path) -> anyhow::Result<StartFile> {
-    let bytes = std::fs::read(path).with_context(|| format!("reading {}", path.display()))?;
-    Ok(StartFile {
-        name: path.display().to_string(),
-        bytes,
-    })
-}
-
 /// The reproduction of `participants` × `datasets` with `t`'s training.
 fn config(
     t: &TrainingArgs,
@@ -147,7 +139,11 @@ fn config(
             generations: t.generations,
             population: t.population,
         },
-        start: t.start.as_deref().map(read_model).transpose()?,
+        start: t
+            .start
+            .clone()
+            .unwrap_or(StartSpec::default_for(t.scale))
+            .read()?,
         command_line: shell_line(&words),
     })
 }
@@ -204,7 +200,7 @@ fn run_table3(args: &Table3Args, cluster: &dyn Cluster) -> anyhow::Result<()> {
 fn run_table4(args: &Table4Args, cluster: &dyn Cluster) -> anyhow::Result<()> {
     let stop = crate::train::stop_on_ctrl_c()?;
     let agent = config(&args.training, Vec::new(), Vec::new())?;
-    let model = args.model.as_deref().map(read_model).transpose()?;
+    let model = args.model.as_deref().map(StartFile::read).transpose()?;
     let config = table4_config(agent, model, &args.flight);
     let files = [table4::JSON_FILE, table4::MARKDOWN_FILE];
     finish(

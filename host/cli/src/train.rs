@@ -5,7 +5,7 @@ use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Duration;
 
-use anyhow::{Context, bail};
+use anyhow::bail;
 use clap::{Args, ValueEnum};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use myogrip_shared::emg::CalibrationStatistic;
@@ -16,7 +16,7 @@ use myogrip_train::cluster::{Cluster, Traffic};
 use myogrip_train::cmaes::Variant;
 use myogrip_train::run::outputs::parse_calibration;
 use myogrip_train::run::spread;
-use myogrip_train::run::start::StartAgent;
+use myogrip_train::run::start::{StartAgent, StartSpec};
 use myogrip_train::run::{
     Ending, LogRow, MODEL_FILE, Progress, Resume, Run, SUMMARY_FILE, Scale, Settings,
 };
@@ -92,11 +92,13 @@ pub struct TrainArgs {
     /// Scale of the EMG-input weights in CMA-ES's coordinates (docs/training.md).
     #[arg(long)]
     pub emg_weight_scale: Option<f64>,
-    /// Start CMA-ES at this trained agent's weights instead of at 0: adapt a reference
-    /// controller to this user (docs/training.md). Its hidden count and wiring must be the
-    /// run's; another channel count is re-laid by channel index.
-    #[arg(long, value_name = "MODEL")]
-    pub start: Option<PathBuf>,
+    /// Where CMA-ES starts: `reference` (the built-in reference agent, adapted to this
+    /// user; the default with `--preset quick`), `none` (the paper's start at 0; the
+    /// default at the paper's scale) or a trained model file (docs/training.md). The
+    /// starting agent's hidden count and wiring must be the run's; another channel count
+    /// is re-laid by channel index.
+    #[arg(long, value_name = "MODEL|reference|none", value_parser = parse_start)]
+    pub start: Option<StartSpec>,
     /// `quick`: λ 24 and 80 generations of the same recipe, a few minutes on 2 cores.
     #[arg(long, value_enum)]
     pub preset: Option<Preset>,
@@ -114,6 +116,10 @@ pub struct TrainArgs {
     /// seconds (as `myogrip sign`); read before training starts, so a bad key fails at once.
     #[arg(long, value_name = "KEY")]
     pub sign_key: Option<PathBuf>,
+}
+
+pub(crate) fn parse_start(word: &str) -> Result<StartSpec, String> {
+    Ok(StartSpec::parse(word))
 }
 
 #[derive(Clone, Copy, Debug, ValueEnum)]
@@ -174,15 +180,30 @@ pub fn settings(args: &TrainArgs) -> anyhow::Result<Settings> {
         s.wiring = w;
     }
     // The adaptation's own budget first; the flags below still win over it.
-    if let Some(path) = &args.start {
-        let bytes = std::fs::read(path).with_context(|| format!("reading {}", path.display()))?;
+    let spec = args.start.clone().unwrap_or(StartSpec::default_for(scale));
+    if let Some(file) = spec.read()? {
         let topology = Topology {
             hidden: s.hidden,
             wiring: s.wiring,
             ..Topology::for_channels(channels)
         };
-        let agent = StartAgent::from_model(&path.display().to_string(), &bytes, topology)?;
-        s.start_at(agent, scale);
+        match StartAgent::from_model(&file.name, &file.bytes, topology) {
+            Ok(agent) => {
+                if args.start.is_none() {
+                    eprintln!(
+                        "--preset quick adapts the built-in reference agent (CRC-32C {:08x};                          docs/training.md); `--start none` starts at 0 as the paper does",
+                        agent.crc32c
+                    );
+                }
+                s.start_at(agent, scale)
+            }
+            // The default reference fits the paper's network only; another one (--hidden,
+            // --wiring) starts at 0 as before, and says so.
+            Err(e) if args.start.is_none() => {
+                eprintln!("not adapting the built-in reference ({e:#}): starting at 0")
+            }
+            Err(e) => return Err(e),
+        }
     }
     if let Some(p) = args.population {
         s.population = p;
@@ -558,6 +579,44 @@ mod tests {
             assert_eq!(settings.selection_placements, 4);
             assert_eq!(settings, c.settings(id).unwrap(), "{train}");
         }
+        // The built-in reference, as the quick scale's default names it.
+        c.start = StartSpec::Reference.read().unwrap();
+        for id in c.agents() {
+            let [train, _] = c.agent_commands(id);
+            assert!(train.contains("--start reference"), "{train}");
+            let args = Train::try_parse_from(train.split_whitespace().skip(1))
+                .unwrap()
+                .args;
+            assert_eq!(settings(&args).unwrap(), c.settings(id).unwrap(), "{train}");
+        }
+        // Without --start, quick adapts the reference and the paper's scale starts at 0;
+        // a network the reference does not fit starts at 0 too.
+        let parse = |extra: &[&str]| {
+            let words = ["train", "--participant", "B", "--out", "x"];
+            settings(
+                &Train::try_parse_from(words.iter().chain(extra))
+                    .unwrap()
+                    .args,
+            )
+            .unwrap()
+        };
+        let quick = parse(&["--preset", "quick"]);
+        let reference = quick.start.as_ref().expect("quick adapts by default");
+        assert_eq!(reference.file, "reference");
+        assert_eq!(
+            reference.crc32c,
+            myogrip_shared::protocol::image_crc32(myogrip_train::run::start::REFERENCE_MODEL)
+        );
+        assert_eq!((quick.sigma0, quick.generations), (0.2, 30));
+        assert!(parse(&[]).start.is_none());
+        assert!(
+            parse(&["--preset", "quick", "--start", "none"])
+                .start
+                .is_none()
+        );
+        let small = parse(&["--preset", "quick", "--hidden", "4"]);
+        assert!(small.start.is_none());
+        assert_eq!(small.generations, 80);
         // Flags given explicitly win over the adaptation's budget.
         let words = [
             "train",

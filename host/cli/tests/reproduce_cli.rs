@@ -90,7 +90,18 @@ fn table3_writes_its_files_and_a_rerun_skips_finished_agents() {
     assert!(v["wall_s"].as_f64().unwrap() > 0.0);
     assert_eq!(v["settings_overrides"]["generations"], 2);
     assert_eq!(v["settings_overrides"]["population"], 4);
-    assert!(v["start_model"].is_null(), "the paper's start at 0");
+    // The quick scale adapts the built-in reference unless told `--start none`.
+    assert_eq!(v["start_model"]["file"], "reference");
+    assert_eq!(v["start_model"]["crc32c"], "df5320e4");
+    assert!(md.contains("adapted from a trained agent"), "{md}");
+    assert!(
+        v["commands"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .any(|c| c.as_str().unwrap().contains("--start reference")),
+        "{v}"
+    );
     let commands = v["commands"].as_array().unwrap();
     assert!(commands[0].as_str().unwrap().contains("reproduce table3"));
     let agents = v["agents"].as_array().unwrap();

@@ -3,12 +3,14 @@
 //! (`myogrip eval` on the result; docs/lab-notes/2026-12-21-adapting-a-trained-agent.md):
 //!
 //! ```sh
-//! cargo run --release -p myogrip-train --example recalibrated -- MODEL P DATASET OUT
+//! cargo run --release -p myogrip-train --example recalibrated -- MODEL P DATASET OUT [STATISTIC]
 //! ```
 //!
 //! `iemgmax` is the recipe's: the 95th percentile of participant P's DATASET frames (EMG
-//! seed 1), exactly as `myogrip train --participant P --dataset DATASET` calibrates.
+//! seed 1), exactly as `myogrip train --participant P --dataset DATASET` calibrates;
+//! STATISTIC (`max`, or a percentile in thousandths such as `990`) calibrates another way.
 use anyhow::{anyhow, bail};
+use myogrip_shared::emg::CalibrationStatistic;
 use myogrip_shared::joints::TOUCH_COUNT;
 use myogrip_shared::model::{MAX_MODEL_BYTES, Model};
 use myogrip_world::emg_data::source::{DEFAULT_EMG_SEED, EmgSource, base_params};
@@ -16,8 +18,14 @@ use myogrip_world::emg_data::{Dataset, Participant, prepare};
 
 fn main() -> anyhow::Result<()> {
     let args: Vec<String> = std::env::args().skip(1).collect();
-    let [model, participant, dataset, out] = args.as_slice() else {
-        bail!("usage: recalibrated MODEL PARTICIPANT DATASET OUT");
+    let (model, participant, dataset, out, statistic) = match args.as_slice() {
+        [m, p, d, o] => (m, p, d, o, myogrip_train::run::RECIPE_CALIBRATION),
+        [m, p, d, o, s] if s == "max" => (m, p, d, o, CalibrationStatistic::Max),
+        [m, p, d, o, s] => {
+            let per_mille = s.parse()?;
+            (m, p, d, o, CalibrationStatistic::Percentile { per_mille })
+        }
+        _ => bail!("usage: recalibrated MODEL PARTICIPANT DATASET OUT [max|PER_MILLE]"),
     };
     let bytes = std::fs::read(model)?;
     let mut model = Model::decode(&bytes).map_err(|e| anyhow!("{model}: {e}"))?;
@@ -32,7 +40,7 @@ fn main() -> anyhow::Result<()> {
         &rec,
         &base_params(&rec),
         Dataset::from_number(dataset.parse()?)?,
-        myogrip_train::run::RECIPE_CALIBRATION,
+        statistic,
         model.time_base,
         model.control_period_us,
     )?;

@@ -9,7 +9,8 @@ use serde::Serialize;
 use myogrip_shared::network::Topology;
 
 use super::shell_word;
-use crate::run::start::StartAgent;
+pub use crate::run::start::StartFile;
+use crate::run::start::{StartAgent, StartSpec};
 use crate::run::{MODEL_FILE, Scale, Settings};
 
 /// Object positions per agent and object (0 nominal, then jittered).
@@ -29,8 +30,8 @@ pub struct Config {
     /// 0 = one per core; does not change the result.
     pub threads: usize,
     pub overrides: Overrides,
-    /// The trained agent every agent's CMA-ES starts at (`--start`), or none: the paper's
-    /// start at 0.
+    /// The trained agent every agent's CMA-ES starts at (`--start`; the CLI's default at
+    /// the quick scale is the built-in reference), or none: the paper's start at 0.
     pub start: Option<StartFile>,
     /// The invocation, shell-quoted (the report names it).
     pub command_line: String,
@@ -41,13 +42,6 @@ pub struct Config {
 pub struct Overrides {
     pub generations: Option<u64>,
     pub population: Option<usize>,
-}
-
-/// A model file read once: its name on the command line and its bytes.
-#[derive(Clone, Debug)]
-pub struct StartFile {
-    pub name: String,
-    pub bytes: Vec<u8>,
 }
 
 /// One agent: a participant and its training dataset.
@@ -126,8 +120,11 @@ impl Config {
         if let Some(n) = self.overrides.population {
             train += &format!(" --population {n}");
         }
-        if let Some(start) = &self.start {
-            train += &format!(" --start {}", shell_word(&start.name));
+        // Quick's default is the reference: a run from 0 must say so to be rebuilt.
+        match (&self.start, self.scale) {
+            (Some(start), _) => train += &format!(" --start {}", shell_word(&start.name)),
+            (None, Scale::Quick) => train += &format!(" --start {}", StartSpec::ZERO_WORD),
+            (None, Scale::Paper) => {}
         }
         train += &format!(" --out {}", shell_word(&dir.display().to_string()));
         let model = shell_word(&dir.join(MODEL_FILE).display().to_string());

@@ -3,6 +3,7 @@ use std::fmt::Write as _;
 
 use super::config::POSITIONS;
 use super::table3::{MARKDOWN_FILE, SUCCESS_MIN_POSITIONS, Table3};
+use crate::run::start::StartSpec;
 
 /// Paper Table 3: every one of the 12 agents picked up and released both objects.
 const PAPER_SUCCESS: &str = "12/12 (100 %)";
@@ -24,11 +25,18 @@ pub fn markdown(t: &Table3) -> String {
          paper's (no θsum bound). ✓ = at least {SUCCESS_MIN_POSITIONS} by our rule.\n"
     );
     if let Some(start) = &t.start_model {
+        let what = if start.file == StartSpec::REFERENCE_WORD {
+            "the built-in reference agent (`--start reference`, \
+             tests/data/reference-A-emg2.myogrip)"
+                .to_string()
+        } else {
+            format!("`{}`", start.file)
+        };
         let _ = writeln!(
             md,
             "Every agent was adapted from a trained agent: CMA-ES started at the weights of \
-             `{}` (CRC-32C {}), not at the paper's 0.\n",
-            start.file, start.crc32c
+             {what} (CRC-32C {}), not at the paper's 0 (`--start none`).\n",
+            start.crc32c
         );
     }
     let mut head = String::from("| agent |");

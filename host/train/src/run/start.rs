@@ -7,12 +7,84 @@
 //! runs. A model of another channel count is re-laid: the EMG columns both have are
 //! copied, a new channel's start at 0 and a dropped channel's are left out; the touch
 //! inputs, the output layer and anything else are copied as they are.
+use std::path::{Path, PathBuf};
+
 use anyhow::{Context, anyhow, bail};
 use myogrip_shared::joints::TOUCH_COUNT;
 use myogrip_shared::model::Model;
 use myogrip_shared::network::{Topology, dequantize};
 use myogrip_shared::protocol::image_crc32;
 use serde::{Deserialize, Serialize};
+
+use super::Scale;
+
+/// The built-in reference agent, `tests/data/reference-A-emg2.myogrip`: the recipe at the
+/// paper's scale from 0 on a recording no reproduction uses (tests/data/README.md). The
+/// quick scale adapts it to each user by default (docs/training.md, "Adapting a trained
+/// agent").
+pub const REFERENCE_MODEL: &[u8] =
+    include_bytes!("../../../../tests/data/reference-A-emg2.myogrip");
+
+/// What `--start` names: the paper's start at 0 (`none`), the built-in reference
+/// (`reference`) or a model file (any other word; `./none` for a file of that name).
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum StartSpec {
+    Zero,
+    Reference,
+    File(PathBuf),
+}
+
+impl StartSpec {
+    pub const ZERO_WORD: &'static str = "none";
+    pub const REFERENCE_WORD: &'static str = "reference";
+
+    pub fn parse(word: &str) -> StartSpec {
+        match word {
+            Self::ZERO_WORD => StartSpec::Zero,
+            Self::REFERENCE_WORD => StartSpec::Reference,
+            path => StartSpec::File(PathBuf::from(path)),
+        }
+    }
+
+    /// Without `--start`: the quick scale adapts the reference (its 30 generations from 0
+    /// make a controller that releases for only some users; docs/training.md), the paper's
+    /// scale starts at 0 as the paper does.
+    pub const fn default_for(scale: Scale) -> StartSpec {
+        match scale {
+            Scale::Quick => StartSpec::Reference,
+            Scale::Paper => StartSpec::Zero,
+        }
+    }
+
+    /// The starting model's name (as `--start` takes it back) and bytes; `None` for 0.
+    pub fn read(&self) -> anyhow::Result<Option<StartFile>> {
+        Ok(match self {
+            StartSpec::Zero => None,
+            StartSpec::Reference => Some(StartFile {
+                name: Self::REFERENCE_WORD.to_string(),
+                bytes: REFERENCE_MODEL.to_vec(),
+            }),
+            StartSpec::File(path) => Some(StartFile::read(path)?),
+        })
+    }
+}
+
+/// A model file read once: its name on the command line and its bytes.
+#[derive(Clone, Debug)]
+pub struct StartFile {
+    pub name: String,
+    pub bytes: Vec<u8>,
+}
+
+impl StartFile {
+    /// The file at `path`, named as given.
+    pub fn read(path: &Path) -> anyhow::Result<StartFile> {
+        Ok(StartFile {
+            name: path.display().to_string(),
+            bytes: std::fs::read(path).with_context(|| format!("reading {}", path.display()))?,
+        })
+    }
+}
 
 /// The starting agent of a run: where it came from and its weights in the run's layout.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -148,6 +220,31 @@ mod tests {
             assert_eq!(dst[2], 0.0);
             assert_eq!(&dst[3..], &all[h * fr + 2..(h + 1) * fr]);
         }
+    }
+
+    #[test]
+    fn the_words_name_zero_the_reference_and_files_and_quick_adapts_by_default() {
+        assert_eq!(StartSpec::parse("none"), StartSpec::Zero);
+        assert_eq!(StartSpec::parse("reference"), StartSpec::Reference);
+        assert_eq!(
+            StartSpec::parse("./none"),
+            StartSpec::File(PathBuf::from("./none"))
+        );
+        assert_eq!(StartSpec::default_for(Scale::Quick), StartSpec::Reference);
+        assert_eq!(StartSpec::default_for(Scale::Paper), StartSpec::Zero);
+        assert!(StartSpec::Zero.read().unwrap().is_none());
+        let reference = StartSpec::Reference.read().unwrap().unwrap();
+        assert_eq!(reference.name, "reference");
+        // The paper's network for 3 channels, as the quick recipe trains it.
+        let m = Model::decode(&reference.bytes).unwrap();
+        assert_eq!(m.topology, paper(3));
+        let e = StartSpec::parse("/nonexistent/m.myogrip")
+            .read()
+            .unwrap_err();
+        assert!(
+            format!("{e:#}").contains("reading /nonexistent/m.myogrip"),
+            "{e:#}"
+        );
     }
 
     #[test]
