@@ -191,7 +191,8 @@ pub fn settings(args: &TrainArgs) -> anyhow::Result<Settings> {
             Ok(agent) => {
                 if args.start.is_none() {
                     eprintln!(
-                        "--preset quick adapts the built-in reference agent (CRC-32C {:08x};                          docs/training.md); `--start none` starts at 0 as the paper does",
+                        "--preset quick adapts the built-in reference agent (CRC-32C {:08x}; \
+                         docs/training.md); `--start none` starts at 0 as the paper does",
                         agent.crc32c
                     );
                 }
