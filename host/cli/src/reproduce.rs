@@ -36,8 +36,9 @@ pub struct AllArgs {
 /// How agents are trained (every reproduction that trains).
 #[derive(Args, Debug)]
 pub struct TrainingArgs {
-    /// Training budget: quick (minutes per agent) or paper (λ 50, 250/300 generations); for
-    /// Table 4 also the positions per object (quick: 20, paper: 100).
+    /// Training budget: quick (minutes per agent, adapting the built-in reference unless
+    /// `--start` says otherwise) or paper (λ 50, 250/300 generations from 0); for Table 4
+    /// also the positions per object (quick: 20, paper: 100).
     #[arg(long, value_enum)]
     pub scale: Scale,
     /// Output directory.

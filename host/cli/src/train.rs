@@ -99,7 +99,8 @@ pub struct TrainArgs {
     /// is re-laid by channel index.
     #[arg(long, value_name = "MODEL|reference|none", value_parser = parse_start)]
     pub start: Option<StartSpec>,
-    /// `quick`: λ 24 and 80 generations of the same recipe, a few minutes on 2 cores.
+    /// `quick`: λ 24, adapting the built-in reference for 30 generations (80 from 0 with
+    /// `--start none`), a few minutes on 2 cores.
     #[arg(long, value_enum)]
     pub preset: Option<Preset>,
     /// Output directory (model.myogrip, log.csv, fitness.png, checkpoint.bin, summary.json).

@@ -154,7 +154,8 @@ pub const SELECTION_PLACEMENTS: u32 = 3_000_000;
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
 #[serde(rename_all = "lowercase")]
 pub enum Scale {
-    /// A short run (a few minutes on 2 cores); docs/training.md says how it was chosen.
+    /// A short run (a few minutes on 2 cores; by default adapting the built-in reference,
+    /// `start::StartSpec::default_for`); docs/training.md says how it was chosen.
     Quick,
     /// The paper's λ 50 and 250 generations (300 for 2 channels).
     Paper,
