@@ -3,6 +3,7 @@ use std::path::PathBuf;
 
 use clap::{Args, Subcommand};
 
+use myogrip_shared::network::Topology;
 use myogrip_train::cluster::Cluster;
 use myogrip_train::conventional::classifier::Training;
 use myogrip_train::reproduce::all::{self, AllConfig};
@@ -62,7 +63,7 @@ pub struct TrainingArgs {
     /// Where every agent's CMA-ES starts, as `myogrip train --start`: `reference` (the
     /// default at the quick scale), `none` (the paper's 0; the default at the paper's
     /// scale) or a trained model file. Recorded in the JSON and every agent's command.
-    #[arg(long, value_name = "MODEL|reference|none", value_parser = crate::train::parse_start)]
+    #[arg(long, value_name = "MODEL|reference|none")]
     pub start: Option<StartSpec>,
 }
 
@@ -140,10 +141,11 @@ fn config(
             generations: t.generations,
             population: t.population,
         },
+        // A reproduction trains the paper's network for every participant.
         start: t
             .start
             .clone()
-            .unwrap_or(StartSpec::default_for(t.scale))
+            .unwrap_or_else(|| StartSpec::default_for(t.scale, Topology::PAPER))
             .read()?,
         command_line: shell_line(&words),
     })

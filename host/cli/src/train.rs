@@ -97,7 +97,7 @@ pub struct TrainArgs {
     /// default at the paper's scale) or a trained model file (docs/training.md). The
     /// starting agent's hidden count and wiring must be the run's; another channel count
     /// is re-laid by channel index.
-    #[arg(long, value_name = "MODEL|reference|none", value_parser = parse_start)]
+    #[arg(long, value_name = "MODEL|reference|none")]
     pub start: Option<StartSpec>,
     /// `quick`: λ 24, adapting the built-in reference for 30 generations (80 from 0 with
     /// `--start none`), a few minutes on 2 cores.
@@ -117,10 +117,6 @@ pub struct TrainArgs {
     /// seconds (as `myogrip sign`); read before training starts, so a bad key fails at once.
     #[arg(long, value_name = "KEY")]
     pub sign_key: Option<PathBuf>,
-}
-
-pub(crate) fn parse_start(word: &str) -> Result<StartSpec, String> {
-    Ok(StartSpec::parse(word))
 }
 
 #[derive(Clone, Copy, Debug, ValueEnum)]
@@ -181,31 +177,29 @@ pub fn settings(args: &TrainArgs) -> anyhow::Result<Settings> {
         s.wiring = w;
     }
     // The adaptation's own budget first; the flags below still win over it.
-    let spec = args.start.clone().unwrap_or(StartSpec::default_for(scale));
-    if let Some(file) = spec.read()? {
-        let topology = Topology {
-            hidden: s.hidden,
-            wiring: s.wiring,
-            ..Topology::for_channels(channels)
-        };
-        match StartAgent::from_model(&file.name, &file.bytes, topology) {
-            Ok(agent) => {
-                if args.start.is_none() {
-                    eprintln!(
-                        "--preset quick adapts the built-in reference agent (CRC-32C {:08x}; \
-                         docs/training.md); `--start none` starts at 0 as the paper does",
-                        agent.crc32c
-                    );
-                }
-                s.start_at(agent, scale)
+    let topology = Topology {
+        hidden: s.hidden,
+        wiring: s.wiring,
+        ..Topology::for_channels(channels)
+    };
+    let spec = match &args.start {
+        Some(spec) => spec.clone(),
+        None => {
+            let spec = StartSpec::default_for(scale, topology);
+            if spec == StartSpec::Reference {
+                eprintln!(
+                    "--preset quick adapts the built-in reference agent (docs/training.md); \
+                     `--start none` starts at 0 as the paper does"
+                );
             }
-            // The default reference fits the paper's network only; another one (--hidden,
-            // --wiring) starts at 0 as before, and says so.
-            Err(e) if args.start.is_none() => {
-                eprintln!("not adapting the built-in reference ({e:#}): starting at 0")
-            }
-            Err(e) => return Err(e),
+            spec
         }
+    };
+    if let Some(file) = spec.read()? {
+        s.start_at(
+            StartAgent::from_model(&file.name, &file.bytes, topology)?,
+            scale,
+        );
     }
     if let Some(p) = args.population {
         s.population = p;

@@ -3,7 +3,7 @@ use std::fmt::Write as _;
 
 use super::config::POSITIONS;
 use super::table3::{MARKDOWN_FILE, SUCCESS_MIN_POSITIONS, Table3};
-use crate::run::start::StartSpec;
+use crate::run::start::{REFERENCE_SOURCE, StartSpec};
 
 /// Paper Table 3: every one of the 12 agents picked up and released both objects.
 const PAPER_SUCCESS: &str = "12/12 (100 %)";
@@ -26,9 +26,7 @@ pub fn markdown(t: &Table3) -> String {
     );
     if let Some(start) = &t.start_model {
         let what = if start.file == StartSpec::REFERENCE_WORD {
-            "the built-in reference agent (`--start reference`, \
-             tests/data/reference-A-emg2.myogrip)"
-                .to_string()
+            format!("the built-in reference agent (`--start reference`, {REFERENCE_SOURCE})")
         } else {
             format!("`{}`", start.file)
         };

@@ -24,6 +24,8 @@ use super::Scale;
 /// agent").
 pub const REFERENCE_MODEL: &[u8] =
     include_bytes!("../../../../tests/data/reference-A-emg2.myogrip");
+/// Where [`REFERENCE_MODEL`] comes from, relative to the repository (reports name it).
+pub const REFERENCE_SOURCE: &str = "tests/data/reference-A-emg2.myogrip";
 
 /// What `--start` names: the paper's start at 0 (`none`), the built-in reference
 /// (`reference`) or a model file (any other word; `./none` for a file of that name).
@@ -32,6 +34,14 @@ pub enum StartSpec {
     Zero,
     Reference,
     File(PathBuf),
+}
+
+impl std::str::FromStr for StartSpec {
+    type Err = std::convert::Infallible;
+
+    fn from_str(word: &str) -> Result<StartSpec, Self::Err> {
+        Ok(StartSpec::parse(word))
+    }
 }
 
 impl StartSpec {
@@ -46,13 +56,18 @@ impl StartSpec {
         }
     }
 
-    /// Without `--start`: the quick scale adapts the reference (its 30 generations from 0
-    /// make a controller that releases for only some users; docs/training.md), the paper's
-    /// scale starts at 0 as the paper does.
-    pub const fn default_for(scale: Scale) -> StartSpec {
+    /// Without `--start`: the quick scale adapts the reference (its budget from 0 makes a
+    /// controller that releases for only some users; docs/training.md) when it fits
+    /// `topology`'s hidden count and wiring, else starts at 0; the paper's scale starts at
+    /// 0 as the paper does.
+    pub fn default_for(scale: Scale, topology: Topology) -> StartSpec {
+        let reference = Model::decode(REFERENCE_MODEL)
+            .expect("the built-in reference decodes (tested)")
+            .topology;
+        let fits = reference.hidden == topology.hidden && reference.wiring == topology.wiring;
         match scale {
-            Scale::Quick => StartSpec::Reference,
-            Scale::Paper => StartSpec::Zero,
+            Scale::Quick if fits => StartSpec::Reference,
+            _ => StartSpec::Zero,
         }
     }
 
@@ -230,8 +245,19 @@ mod tests {
             StartSpec::parse("./none"),
             StartSpec::File(PathBuf::from("./none"))
         );
-        assert_eq!(StartSpec::default_for(Scale::Quick), StartSpec::Reference);
-        assert_eq!(StartSpec::default_for(Scale::Paper), StartSpec::Zero);
+        assert_eq!(
+            StartSpec::default_for(Scale::Quick, paper(2)),
+            StartSpec::Reference
+        );
+        assert_eq!(
+            StartSpec::default_for(Scale::Paper, paper(3)),
+            StartSpec::Zero
+        );
+        let small = Topology {
+            hidden: 4,
+            ..paper(3)
+        };
+        assert_eq!(StartSpec::default_for(Scale::Quick, small), StartSpec::Zero);
         assert!(StartSpec::Zero.read().unwrap().is_none());
         let reference = StartSpec::Reference.read().unwrap().unwrap();
         assert_eq!(reference.name, "reference");
