@@ -191,6 +191,11 @@ pub fn settings(args: &TrainArgs) -> anyhow::Result<Settings> {
                     "--preset quick adapts the built-in reference agent (docs/training.md); \
                      `--start none` starts at 0 as the paper does"
                 );
+            } else if scale == Scale::Quick {
+                eprintln!(
+                    "--hidden/--wiring: a network the built-in reference does not fit; \
+                     starting at 0"
+                );
             }
             spec
         }
