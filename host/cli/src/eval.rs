@@ -1,17 +1,20 @@
 //! `myogrip eval`: the evaluation of a model file (docs/method.md §6.12; see
 //! [`myogrip_train::evaluate`]).
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use anyhow::{Context, bail};
 use clap::Args;
 use myogrip_shared::model::Model;
+use myogrip_shared::protocol::image_crc32;
 
 use myogrip_replay::{PageData, page};
 use myogrip_train::evaluate::{ObjectResult, Pickup, Recording, recorded_pickups, summarise};
+use myogrip_train::run::SUMMARY_FILE;
 use myogrip_world::agent::QuantizedAgent;
 use myogrip_world::emg_data::Dataset;
 use myogrip_world::emg_data::args::EmgArgs;
 use myogrip_world::emg_data::heldout_inputs;
+use myogrip_world::emg_data::source::EmgSource;
 use myogrip_world::episode::trace_csv;
 use myogrip_world::grasp::GraspReport;
 use myogrip_world::physics::WorldConfig;
@@ -66,7 +69,21 @@ pub fn run(args: &EvalArgs) -> anyhow::Result<()> {
         std::fs::read(&args.model).with_context(|| format!("reading {}", args.model.display()))?;
     let model = Model::decode(&bytes)
         .map_err(|e| anyhow::anyhow!("{}: not a valid model file: {e}", args.model.display()))?;
-    let rec = args.emg.source()?.load()?;
+    let source = args.emg.source()?;
+    if let Some(trained_on) = run_training_dataset(&args.model, &bytes, &source)
+        && trained_on != args.dataset
+    {
+        eprintln!(
+            "warning: {} says this model was trained on dataset {trained_on} of {}: \
+             `--dataset {}` plays dataset {trained_on}'s sequence 2, its own training data, \
+             not held-out EMG (`--dataset` names the training dataset; give `--dataset \
+             {trained_on}` to play the held-out one)",
+            args.model.with_file_name(SUMMARY_FILE).display(),
+            source.describe(),
+            args.dataset,
+        );
+    }
+    let rec = source.load()?;
     let inputs = heldout_inputs(&model, &rec, Dataset::from_number(args.dataset)?)?;
     let set = match &args.objects {
         Some(path) => objects::load(path)?,
@@ -124,6 +141,31 @@ pub fn run(args: &EvalArgs) -> anyhow::Result<()> {
         }
     }
     Ok(())
+}
+
+/// The dataset that `model`'s run directory says it was trained on, when its
+/// `summary.json` is this model's (same CRC-32C) and names the same synthetic recording as
+/// `source`. `--dataset` is easy to give as the held-out dataset instead, which plays the
+/// training data and looks like a success. A file recording is named in a summary only by
+/// its file counts, so it is not matched.
+fn run_training_dataset(model: &Path, bytes: &[u8], source: &EmgSource) -> Option<u8> {
+    if !matches!(source, EmgSource::Synthetic { .. }) {
+        return None;
+    }
+    let text = std::fs::read_to_string(model.with_file_name(SUMMARY_FILE)).ok()?;
+    let summary: serde_json::Value = serde_json::from_str(&text).ok()?;
+    trained_on(
+        &summary,
+        &format!("{:08x}", image_crc32(bytes)),
+        &source.describe(),
+    )
+}
+
+/// The `dataset` of a `summary.json` whose `model_crc32c` and `emg` are these.
+fn trained_on(summary: &serde_json::Value, crc32c: &str, emg: &str) -> Option<u8> {
+    (summary["model_crc32c"].as_str()? == crc32c && summary["emg"].as_str()? == emg)
+        .then(|| u8::try_from(summary["dataset"].as_u64()?).ok())
+        .flatten()
 }
 
 /// One successful episode's grasp (the `grasps` entries of `--json`).
@@ -254,4 +296,25 @@ fn print_table(results: &[ObjectResult]) {
     }
     let ok = results.iter().filter(|r| r.success).count();
     println!("{ok} of {} objects picked up and released", results.len());
+}
+
+#[cfg(test)]
+mod tests {
+    use super::trained_on;
+    use serde_json::json;
+
+    #[test]
+    fn a_summary_names_the_training_dataset_only_for_its_own_model_and_recording() {
+        let emg = "synthetic participant E (EMG seed 1)";
+        let summary = json!({"emg": emg, "dataset": 1, "model_crc32c": "2bedb7a5"});
+        assert_eq!(trained_on(&summary, "2bedb7a5", emg), Some(1));
+        // Another model in the same directory, another recording: no claim.
+        assert_eq!(trained_on(&summary, "3c0802ea", emg), None);
+        let other = "synthetic participant E (EMG seed 2)";
+        assert_eq!(trained_on(&summary, "2bedb7a5", other), None);
+        // Not a summary of ours.
+        assert_eq!(trained_on(&json!({"emg": emg}), "2bedb7a5", emg), None);
+        let bad = json!({"emg": emg, "dataset": 300, "model_crc32c": "2bedb7a5"});
+        assert_eq!(trained_on(&bad, "2bedb7a5", emg), None);
+    }
 }

@@ -194,3 +194,48 @@ fn eval_grasps_adds_the_types_of_each_successful_episode_and_keeps_objects() {
     let v: serde_json::Value = serde_json::from_slice(&plain).unwrap();
     assert!(v.get("grasps").is_none(), "{v}");
 }
+
+/// A model in a run directory whose `summary.json` says it was trained on dataset 1: asked
+/// to play with `--dataset 2`, eval would fly dataset 1, the training data, and says so.
+#[test]
+fn eval_warns_when_the_run_directory_says_it_plays_the_training_data() {
+    let dir = tmp("run-dir");
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let model = dir.join("model.myogrip");
+    stdout_of_success(
+        Command::new(BIN)
+            .args(["model", "init", "--seed", "3", "--out"])
+            .arg(&model),
+    );
+    let crc = format!(
+        "{:08x}",
+        myogrip_shared::protocol::image_crc32(&std::fs::read(&model).unwrap())
+    );
+    let summary = serde_json::json!({
+        "emg": "synthetic participant A (EMG seed 1)",
+        "dataset": 1,
+        "heldout_dataset": 2,
+        "model_crc32c": crc,
+    });
+    std::fs::write(dir.join("summary.json"), summary.to_string()).unwrap();
+    let eval = |dataset: &str, emg_seed: &str| {
+        let out = Command::new(BIN)
+            .args(["eval", "--participant", "A", "--object", "Cuboid0"])
+            .args(["--emg-seed", emg_seed, "--dataset", dataset, "--model"])
+            .arg(&model)
+            .output()
+            .unwrap();
+        assert!(out.status.success());
+        String::from_utf8_lossy(&out.stderr).into_owned()
+    };
+    let err = eval("2", "1");
+    assert!(
+        err.contains("trained on dataset 1") && err.contains("give `--dataset 1`"),
+        "{err}"
+    );
+    assert!(!eval("1", "1").contains("warning"));
+    // Another recording than the one it was trained on: no claim about held-out data.
+    assert!(!eval("2", "2").contains("warning"));
+    let _ = std::fs::remove_dir_all(&dir);
+}
