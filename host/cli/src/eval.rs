@@ -5,11 +5,11 @@ use std::path::{Path, PathBuf};
 use anyhow::{Context, bail};
 use clap::Args;
 use myogrip_shared::model::Model;
-use myogrip_shared::protocol::image_crc32;
 
 use myogrip_replay::{PageData, page};
 use myogrip_train::evaluate::{ObjectResult, Pickup, Recording, recorded_pickups, summarise};
 use myogrip_train::run::SUMMARY_FILE;
+use myogrip_train::run::outputs::crc32c_text;
 use myogrip_world::agent::QuantizedAgent;
 use myogrip_world::emg_data::Dataset;
 use myogrip_world::emg_data::args::EmgArgs;
@@ -154,11 +154,7 @@ fn run_training_dataset(model: &Path, bytes: &[u8], source: &EmgSource) -> Optio
     }
     let text = std::fs::read_to_string(model.with_file_name(SUMMARY_FILE)).ok()?;
     let summary: serde_json::Value = serde_json::from_str(&text).ok()?;
-    trained_on(
-        &summary,
-        &format!("{:08x}", image_crc32(bytes)),
-        &source.describe(),
-    )
+    trained_on(&summary, &crc32c_text(bytes), &source.describe())
 }
 
 /// The `dataset` of a `summary.json` whose `model_crc32c` and `emg` are these.

@@ -13,7 +13,6 @@ use std::time::Instant;
 use anyhow::{Context, anyhow, bail};
 use myogrip_shared::joints::JOINT_COUNT;
 use myogrip_shared::model::Model;
-use myogrip_shared::protocol::image_crc32;
 use myogrip_world::agent::QuantizedAgent;
 use myogrip_world::emg_data::Dataset;
 use myogrip_world::emg_data::heldout_inputs;
@@ -28,7 +27,7 @@ use super::training::{Trained, train_agent};
 use super::{figure, report, wilcoxon};
 use crate::cluster::{self, Cluster};
 use crate::evaluate::{Pickup, pickups, summarise};
-use crate::run::outputs::StartModel;
+use crate::run::outputs::{StartModel, crc32c_text};
 use crate::run::{MODEL_FILE, Scale, spread, write_atomic};
 
 /// An agent succeeds on an object with at least this many positions (our rule).
@@ -142,7 +141,7 @@ pub fn run(
         settings_overrides: config.overrides,
         start_model: config.start.as_ref().map(|f| StartModel {
             file: f.name.clone(),
-            crc32c: format!("{:08x}", image_crc32(&f.bytes)),
+            crc32c: crc32c_text(&f.bytes),
         }),
         commands: std::iter::once(config.command_line.clone())
             .chain(agents.iter().flat_map(|&id| config.agent_commands(id)))

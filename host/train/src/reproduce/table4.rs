@@ -17,7 +17,6 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use myogrip_shared::model::Model;
-use myogrip_shared::protocol::image_crc32;
 use myogrip_world::agent::QuantizedAgent;
 use myogrip_world::emg_data::source::EmgSource;
 use myogrip_world::emg_data::{Dataset, EmgInputs, Participant, heldout_inputs};
@@ -35,7 +34,7 @@ use crate::conventional::{self, ClassifierReport};
 use crate::evaluate::{
     Judged, MakeController, ObjectResult, Recording, grasp_pickup, recorded_pickup, summarise,
 };
-use crate::run::outputs::StartModel;
+use crate::run::outputs::{StartModel, crc32c_text};
 use crate::run::{MODEL_FILE, Scale, spread, write_atomic};
 use myogrip_replay::{PageData, StillOptions, page, still};
 
@@ -255,13 +254,13 @@ pub fn run(
         positions,
         agent_model: StartModel {
             file: model_name,
-            crc32c: format!("{:08x}", image_crc32(&bytes)),
+            crc32c: crc32c_text(&bytes),
         },
         start_model: match &config.model {
             Some(_) => None,
             None => config.agent.start.as_ref().map(|f| StartModel {
                 file: f.name.clone(),
-                crc32c: format!("{:08x}", image_crc32(&f.bytes)),
+                crc32c: crc32c_text(&f.bytes),
             }),
         },
         commands: commands(config),

@@ -158,6 +158,12 @@ pub struct StartModel {
     pub crc32c: String,
 }
 
+/// A model file's CRC-32C as summaries and reports write it (8 lower-case hex digits,
+/// the value the controller's heartbeat carries).
+pub fn crc32c_text(model: &[u8]) -> String {
+    format!("{:08x}", image_crc32(model))
+}
+
 /// `summary.json`.
 #[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct Summary {
@@ -252,7 +258,7 @@ impl Summary {
             agent_index,
             agent_heldout_env2_fitness: agent_heldout,
             model_bytes: model.len(),
-            model_crc32c: format!("{:08x}", image_crc32(model)),
+            model_crc32c: crc32c_text(model),
             wall_s: state.elapsed_s,
             eval_s,
             cma_s,

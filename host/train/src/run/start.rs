@@ -238,6 +238,15 @@ mod tests {
     }
 
     #[test]
+    fn the_reference_source_names_the_compiled_in_file() {
+        let repo = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+        assert_eq!(
+            std::fs::read(repo.join(REFERENCE_SOURCE)).unwrap(),
+            REFERENCE_MODEL
+        );
+    }
+
+    #[test]
     fn the_words_name_zero_the_reference_and_files_and_quick_adapts_by_default() {
         assert_eq!(StartSpec::parse("none"), StartSpec::Zero);
         assert_eq!(StartSpec::parse("reference"), StartSpec::Reference);
