@@ -84,6 +84,10 @@ pub struct TrainArgs {
     /// fixed jittered ones; its fitness the mean; the recipe's default 2, the paper 1).
     #[arg(long, value_parser = clap::value_parser!(u32).range(1..=16))]
     pub train_placements: Option<u32>,
+    /// The objects to pick up in training, comma-separated names from the built-in object
+    /// file (`myogrip eval --all-objects` lists them; default: the paper's Cuboid0,Sphere2).
+    #[arg(long, value_name = "NAMES", value_delimiter = ',')]
+    pub train_objects: Option<Vec<String>>,
     /// Lose this percentage of the joint-target frames in every training pickup (in 0.1 %
     /// steps; each pickup its own fixed pattern), as the SIL's frame-loss test does on the
     /// bus (the paper: 0).
@@ -226,6 +230,9 @@ pub fn settings(args: &TrainArgs) -> anyhow::Result<Settings> {
     }
     if let Some(n) = args.train_placements {
         s.train_placements = n;
+    }
+    if let Some(names) = &args.train_objects {
+        s.train_objects = names.clone();
     }
     if let Some(l) = args.train_target_loss {
         s.train_target_loss_per_mille = l;
@@ -657,6 +664,20 @@ mod tests {
         };
         assert_eq!(c.settings(a).unwrap().generations, 250);
     }
+    #[test]
+    fn training_objects_are_a_comma_separated_list_defaulting_to_the_papers() {
+        let parse = |extra: &[&str]| {
+            let words = ["train", "--participant", "A", "--out", "x"];
+            let t = Train::try_parse_from(words.iter().chain(extra)).unwrap();
+            settings(&t.args).unwrap().train_objects
+        };
+        assert_eq!(parse(&[]), ["Cuboid0", "Sphere2"]);
+        assert_eq!(
+            parse(&["--train-objects", "Capsule4,Cuboid0"]),
+            ["Capsule4", "Cuboid0"]
+        );
+    }
+
     #[test]
     fn the_training_target_loss_is_a_percentage_in_tenths() {
         let parse = |v: &str| {

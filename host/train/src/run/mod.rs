@@ -95,6 +95,10 @@ pub struct Settings {
     /// mean over them: the nominal one (or [`Settings::vary_placement`]'s), then
     /// [`FIXED_TRAINING_PLACEMENTS`] + 1, + 2, … (the paper: one).
     pub train_placements: u32,
+    /// The objects every individual picks up in training, by name in the built-in object
+    /// file (the paper: Cuboid0 and Sphere2, which Table 3 also evaluates); their
+    /// environment-2 fitness terms are summed, and the agent is chosen over them too.
+    pub train_objects: Vec<String>,
     /// Joint-target frames lost per thousand in every training pickup (and in choosing the
     /// agent), each pickup with its own fixed pattern: the SIL's frame-loss test in training
     /// (the paper: none; `myogrip_world::target_loss`).
@@ -133,6 +137,7 @@ impl Settings {
             vary_placement: false,
             selection_placements: 1,
             train_placements: 1,
+            train_objects: objects::TRAINING.map(String::from).to_vec(),
             train_target_loss_per_mille: 0,
             emg_weight_scale: 1.0,
             start: None,
@@ -386,7 +391,11 @@ impl Run<'_> {
             state.last_population = population;
             state.store(&cma);
             state.write(&self.dir.join(CHECKPOINT_FILE))?;
-            outputs::append_log(&self.dir.join(LOG_FILE), &row)?;
+            outputs::append_log(
+                &self.dir.join(LOG_FILE),
+                &row,
+                &state.settings.train_objects,
+            )?;
             if let Err(e) = outputs::plot(&self.dir.join(PLOT_FILE), &state.rows) {
                 progress.message(&format!("fitness.png not drawn: {e:#}"));
             }
@@ -495,7 +504,14 @@ impl Prepared {
             control_period_us(),
         )?;
         let objects = objects::builtin();
-        let training = objects.training()?.map(Clone::clone);
+        if settings.train_objects.is_empty() {
+            bail!("training needs at least one object to pick up");
+        }
+        let training: Vec<_> = objects
+            .select(&settings.train_objects)?
+            .into_iter()
+            .cloned()
+            .collect();
         let topology = Topology {
             hidden: settings.hidden,
             wiring: settings.wiring,
@@ -607,6 +623,42 @@ mod tests {
         assert_eq!(both.env1, nominal.env1);
         assert_eq!(both.total, both.env1 + both.env2.iter().sum::<f64>());
         assert_eq!(training_placements(3), [0, 2_000_001, 2_000_002]);
+    }
+
+    /// Every training object adds its own environment-2 term, in the order named; an
+    /// object the file lacks, or none at all, is refused before anything runs.
+    #[test]
+    fn training_objects_are_the_named_ones_in_order() {
+        let mut settings = Settings::paper(EmgSource::synthetic(Participant::A, 1), 3);
+        settings.hidden = 4;
+        let paper = Prepared::new(&settings, 1).unwrap();
+        settings.train_objects = ["Sphere2", "Capsule4", "Cuboid0"]
+            .map(String::from)
+            .to_vec();
+        let three = Prepared::new(&settings, 1).unwrap();
+        let dims = paper.pool.topology().param_count();
+        let x: Vec<f64> = (0..dims).map(|i| (i as f64 * 0.37).sin() * 0.5).collect();
+        let individual = std::slice::from_ref(&x);
+        let p = paper.pool.training(individual).unwrap().remove(0);
+        let t = three.pool.training(individual).unwrap().remove(0);
+        assert_eq!(p.env2.len(), 2);
+        assert_eq!(t.env2.len(), 3);
+        assert_eq!(
+            (t.env2[0], t.env2[2]),
+            (p.env2[1], p.env2[0]),
+            "Sphere2, …, Cuboid0"
+        );
+        assert_ne!(t.env2[1], t.env2[0]);
+        assert_eq!(t.total, t.env1 + t.env2.iter().sum::<f64>());
+
+        settings.train_objects = vec!["Teapot".into()];
+        let err = Prepared::new(&settings, 1).err().unwrap().to_string();
+        assert!(
+            err.contains("no object Teapot") && err.contains("Capsule7"),
+            "{err}"
+        );
+        settings.train_objects.clear();
+        assert!(Prepared::new(&settings, 1).is_err());
     }
 
     /// Target loss changes what the pickups score, not environment 1, and an individual's

@@ -70,21 +70,28 @@ impl LogRow {
     }
 }
 
-const HEADER: &str = "generation,evaluations,best,mean,worst,best_env1,best_env2_cuboid0,\
-best_env2_sphere2,best_ever,sigma,eval_s,cma_s,elapsed_s";
+/// The header for a run that trains on `objects`: one `best_env2_NAME` column per object,
+/// in training order.
+fn header(objects: &[String]) -> String {
+    let env2: String = objects
+        .iter()
+        .map(|o| format!("best_env2_{},", o.to_lowercase()))
+        .collect();
+    format!(
+        "generation,evaluations,best,mean,worst,best_env1,{env2}best_ever,sigma,eval_s,cma_s,elapsed_s"
+    )
+}
 
 fn csv_line(r: &LogRow) -> String {
-    let env2 = |i: usize| r.best_env2.get(i).copied().unwrap_or(f64::NAN);
+    let env2: String = r.best_env2.iter().map(|f| format!("{f:.4},")).collect();
     format!(
-        "{},{},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{:.6},{:.3},{:.4},{:.1}",
+        "{},{},{:.4},{:.4},{:.4},{:.4},{env2}{:.4},{:.6},{:.3},{:.4},{:.1}",
         r.generation,
         r.evaluations,
         r.best,
         r.mean,
         r.worst,
         r.best_env1,
-        env2(0),
-        env2(1),
         r.best_ever,
         r.sigma,
         r.eval_s,
@@ -93,8 +100,8 @@ fn csv_line(r: &LogRow) -> String {
     )
 }
 
-/// Appends one row (and the header to a new file).
-pub fn append_log(path: &Path, row: &LogRow) -> anyhow::Result<()> {
+/// Appends one row (and the header naming the training `objects` to a new file).
+pub fn append_log(path: &Path, row: &LogRow, objects: &[String]) -> anyhow::Result<()> {
     let new = !path.exists();
     let mut f = std::fs::OpenOptions::new()
         .create(true)
@@ -102,7 +109,7 @@ pub fn append_log(path: &Path, row: &LogRow) -> anyhow::Result<()> {
         .open(path)
         .with_context(|| format!("opening {}", path.display()))?;
     if new {
-        writeln!(f, "{HEADER}")?;
+        writeln!(f, "{}", header(objects))?;
     }
     writeln!(f, "{}", csv_line(row)).with_context(|| format!("writing {}", path.display()))?;
     Ok(())
@@ -187,6 +194,7 @@ pub struct Summary {
     pub vary_placement: bool,
     pub selection_placements: u32,
     pub train_placements: u32,
+    pub train_objects: Vec<String>,
     pub train_target_loss_per_mille: u16,
     pub mean_candidate: bool,
     /// The trained agent CMA-ES started at (`--start`): its file and CRC-32C; none for the
@@ -244,6 +252,7 @@ impl Summary {
             vary_placement: s.vary_placement,
             selection_placements: s.selection_placements,
             train_placements: s.train_placements,
+            train_objects: s.train_objects.clone(),
             train_target_loss_per_mille: s.train_target_loss_per_mille,
             mean_candidate: s.mean_candidate,
             start_model: s.start.as_ref().map(|a| StartModel {
@@ -374,6 +383,40 @@ pub fn plot(path: &Path, rows: &[LogRow]) -> anyhow::Result<()> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// log.csv has one column per training object, named after it, and every row as
+    /// many fields as the header.
+    #[test]
+    fn the_log_names_every_training_object() {
+        let objects = ["Cuboid0", "Sphere2", "Capsule4"].map(String::from);
+        let head = header(&objects);
+        assert!(
+            head.contains(
+                ",best_env1,best_env2_cuboid0,best_env2_sphere2,best_env2_capsule4,best_ever,"
+            ),
+            "{head}"
+        );
+        let row = LogRow {
+            generation: 3,
+            evaluations: 72,
+            best: 10.0,
+            mean: 5.0,
+            worst: 1.0,
+            best_env1: 4.0,
+            best_env2: vec![1.0, 2.0, 3.0],
+            best_ever: 10.0,
+            sigma: 0.2,
+            eval_s: 1.0,
+            cma_s: 0.001,
+            elapsed_s: 3.0,
+        };
+        let line = csv_line(&row);
+        assert_eq!(line.split(',').count(), head.split(',').count(), "{line}");
+        assert!(
+            line.contains(",4.0000,1.0000,2.0000,3.0000,10.0000,"),
+            "{line}"
+        );
+    }
 
     #[test]
     fn calibration_spellings_round_trip() {

@@ -10,7 +10,7 @@ use super::{LogRow, Settings, cma_config, write_atomic};
 use crate::cmaes::{Cma, CmaCheckpoint};
 
 /// Bumped whenever the layout changes; an older checkpoint is refused by name.
-pub const TRAIN_STATE_VERSION: u32 = 6;
+pub const TRAIN_STATE_VERSION: u32 = 7;
 const MAGIC: &[u8; 8] = b"MYOGTRN\0";
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -66,7 +66,7 @@ impl TrainState {
                 "{}: checkpoint version {version}, this myogrip reads {TRAIN_STATE_VERSION} \
                  (version 1 predates the wiring, calibration and environment-1 settings, \
                  version 2 the training placements, version 3 the EMG full scale, version 4 \
-                 the training target loss, version 5 the starting agent)",
+                 the training target loss, version 5 the starting agent, version 6 the training objects)",
                 path.display(),
             );
         }
