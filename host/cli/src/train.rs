@@ -585,6 +585,7 @@ mod tests {
             assert!(settings.start.is_some());
             assert_eq!((settings.sigma0, settings.generations), (0.2, 30));
             assert_eq!(settings.selection_placements, 4);
+            assert_eq!(settings.train_objects.len(), 4);
             assert_eq!(settings, c.settings(id).unwrap(), "{train}");
         }
         // The built-in reference, as the quick scale's default names it.
@@ -673,7 +674,16 @@ mod tests {
         };
         assert_eq!(parse(&[]), ["Cuboid0", "Sphere2"]);
         assert_eq!(
-            parse(&["--train-objects", "Capsule4,Cuboid0"]),
+            parse(&["--preset", "quick", "--start", "none"]),
+            ["Cuboid0", "Sphere2"]
+        );
+        // Adapting (quick's default) trains on four; the flag still wins.
+        assert_eq!(
+            parse(&["--preset", "quick"]),
+            myogrip_train::run::ADAPT_TRAIN_OBJECTS
+        );
+        assert_eq!(
+            parse(&["--preset", "quick", "--train-objects", "Capsule4,Cuboid0"]),
             ["Capsule4", "Cuboid0"]
         );
     }

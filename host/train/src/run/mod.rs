@@ -216,6 +216,11 @@ pub const ADAPT_QUICK_GENERATIONS: u64 = 30;
 /// The adaptation chooses its agent over this many held-out placements: the starting
 /// agent competes, and it should lose only to a grasp that holds beyond one spot.
 pub const ADAPT_SELECTION_PLACEMENTS: u32 = 4;
+/// The adaptation trains on the paper's two objects and one capsule and one cube more:
+/// a grasp that must also hold those holds more of Table 4's objects, and it lifted
+/// quick Table 3 from 11 to 12 agents of 12 (docs/training.md, "Adapting a trained
+/// agent"). The paper's start at 0 keeps the paper's two (not measured with more).
+pub const ADAPT_TRAIN_OBJECTS: [&str; 4] = ["Cuboid0", "Sphere2", "Capsule4", "Cube1"];
 
 impl Settings {
     /// Starts CMA-ES at `agent` with the adaptation's σ0 and, at the quick scale, its
@@ -224,6 +229,7 @@ impl Settings {
         self.start = Some(agent);
         self.sigma0 = ADAPT_SIGMA0;
         self.selection_placements = ADAPT_SELECTION_PLACEMENTS;
+        self.train_objects = ADAPT_TRAIN_OBJECTS.map(String::from).to_vec();
         if scale == Scale::Quick {
             self.generations = ADAPT_QUICK_GENERATIONS;
         }
