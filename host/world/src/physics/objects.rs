@@ -8,7 +8,8 @@ use serde::Deserialize;
 
 /// The embedded default object file.
 pub const BUILTIN_TOML: &str = include_str!("../../data/objects.toml");
-/// The objects training uses (docs/method.md §6.8).
+/// The paper's training objects, which Table 3 evaluates (docs/method.md §6.8); a run's
+/// own are a setting (`--train-objects`).
 pub const TRAINING: [&str; 2] = ["Cuboid0", "Sphere2"];
 
 /// An object's shape with its full extents in metres.
