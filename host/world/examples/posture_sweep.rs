@@ -1,5 +1,5 @@
 //! Which objects can this hand lift at all with a fixed posture? For every object of the
-//! built-in file, the scripted pickup (`bench::pickup`: the posture through step 750, open
+//! built-in file, the scripted pickup (`bench::pickup::posture_pickup`: the posture through step 750, open
 //! after) with uniform postures (every joint at 50–100 % of its maximum), pinch, tripod and
 //! wrap shapes (the thumb and the fingers each at 50–100 %) and seeded random ones (every
 //! joint its own fraction), at positions 0 … N − 1; prints per object the best
@@ -8,10 +8,8 @@
 //! `cargo run --release -p myogrip-world --example posture_sweep [RANDOM_POSTURES [POSITIONS [OBJECT…]]]`
 //! (defaults 40 and 8; every object)
 use myogrip_shared::joints::{JOINT_COUNT, JOINTS};
-use myogrip_world::episode::success;
+use myogrip_world::bench::pickup;
 use myogrip_world::physics::{self, HandWorld, WorldConfig};
-use myogrip_world::schedule::{EPISODE_STEPS, GRASP_END_STEP, HOLD_STEPS, env2_base_height_m};
-use myogrip_world::world::World;
 
 fn targets(fractions: &[f32; JOINT_COUNT]) -> [i16; JOINT_COUNT] {
     core::array::from_fn(|j| (JOINTS[j].max_deg * fractions[j] * 100.0).round() as i16)
@@ -25,20 +23,8 @@ fn pickup(
     grasp: [i16; JOINT_COUNT],
 ) -> (bool, bool) {
     let mut w = HandWorld::new(cfg, Some(spec), position);
-    let mut held = true;
-    let mut last = w.sensors();
-    for step in 1..=EPISODE_STEPS {
-        let t = if step <= GRASP_END_STEP {
-            grasp
-        } else {
-            [0; JOINT_COUNT]
-        };
-        last = w.step(&t, env2_base_height_m(step));
-        if HOLD_STEPS.contains(&step) {
-            held &= success::held_at(&last);
-        }
-    }
-    (held, held && success::released_at(&last))
+    let out = pickup::posture_pickup(&mut w, grasp, |_, _| {});
+    (out.held, out.held && out.released)
 }
 
 fn main() {

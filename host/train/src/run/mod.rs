@@ -217,9 +217,9 @@ pub const ADAPT_QUICK_GENERATIONS: u64 = 30;
 /// agent competes, and it should lose only to a grasp that holds beyond one spot.
 pub const ADAPT_SELECTION_PLACEMENTS: u32 = 4;
 /// The adaptation trains on the paper's two objects and one capsule and one cube more:
-/// a grasp that must also hold those holds more of Table 4's objects, and it lifted
-/// quick Table 3 from 11 to 12 agents of 12 (docs/training.md, "Adapting a trained
-/// agent"). The paper's start at 0 keeps the paper's two (not measured with more).
+/// a grasp that must also hold those holds more of Table 4's objects and held E-1's box
+/// (the measurements: docs/training.md, "Why four training objects"). The paper's start
+/// at 0 keeps the paper's two (not measured with more).
 pub const ADAPT_TRAIN_OBJECTS: [&str; 4] = ["Cuboid0", "Sphere2", "Capsule4", "Cube1"];
 
 impl Settings {

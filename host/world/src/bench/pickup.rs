@@ -22,8 +22,13 @@ pub fn grasp_targets_centideg() -> [i16; JOINT_COUNT] {
 
 /// The scripted targets at 1-based `step`: the grasp through step 750, open (all 0) after.
 pub fn scripted_targets(step: u32) -> [i16; JOINT_COUNT] {
+    posture_targets(grasp_targets_centideg(), step)
+}
+
+/// `grasp` through step 750, open (all 0) after.
+fn posture_targets(grasp: [i16; JOINT_COUNT], step: u32) -> [i16; JOINT_COUNT] {
     if step <= GRASP_END_STEP {
-        grasp_targets_centideg()
+        grasp
     } else {
         [0; JOINT_COUNT]
     }
@@ -92,11 +97,20 @@ impl Judge {
 }
 
 /// Runs the scripted pickup on `world` (already reset), calling `each` after every step.
-pub fn pickup(world: &mut impl World, mut each: impl FnMut(u32, &Sensors)) -> PickupOutcome {
+pub fn pickup(world: &mut impl World, each: impl FnMut(u32, &Sensors)) -> PickupOutcome {
+    posture_pickup(world, grasp_targets_centideg(), each)
+}
+
+/// The scripted pickup with `grasp` (joint targets in centidegrees) as its posture.
+pub fn posture_pickup(
+    world: &mut impl World,
+    grasp: [i16; JOINT_COUNT],
+    mut each: impl FnMut(u32, &Sensors),
+) -> PickupOutcome {
     let mut judge = Judge::new();
     let mut last = world.sensors();
     for step in 1..=EPISODE_STEPS {
-        last = world.step(&scripted_targets(step), env2_base_height_m(step));
+        last = world.step(&posture_targets(grasp, step), env2_base_height_m(step));
         judge.record(step, &last);
         each(step, &last);
     }
